@@ -1,0 +1,28 @@
+"""mecanum: trajectory tracking control of four-mecanum-wheel mobile robots.
+
+The public names, nothing else. See the README for a tour and ``docs/`` for decisions.
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from .bezier import Bezier
+from .config import Config, ConfigError, load_config
+from .controllers import (ConstantGains, DivergenceError, ErrorGains, FeedForward, NeuralController,
+                          ReferenceController, SpeedGains)
+from .curves import Circle, Lemniscate
+from .geometry import integrate_twist, robot_frame_error, tracking_error, wrap_angle
+from .plants import KinematicPlant, PlantError
+from .robot import Robot
+from .simulate import PoseError, Result, Simulation, simulate
+from .trajectory import Trajectory, make_trajectory
+
+try:
+    __version__ = version("mecanum")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree
+    __version__ = "0.0.0"
+
+__all__ = ["Bezier", "Circle", "Config", "ConfigError", "ConstantGains", "DivergenceError", "ErrorGains",
+           "FeedForward", "KinematicPlant", "Lemniscate", "NeuralController", "PlantError", "PoseError",
+           "ReferenceController", "Result", "Robot", "Simulation", "SpeedGains", "Trajectory", "integrate_twist",
+           "load_config", "make_trajectory", "robot_frame_error", "simulate", "tracking_error", "wrap_angle",
+           "__version__"]

@@ -1,0 +1,27 @@
+"""Feed-forward only: send the desired body velocity [V_d, 0, Omega_d], no feedback."""
+
+from __future__ import annotations
+
+from .base import register
+
+__all__ = ["FeedForward"]
+
+
+class FeedForward:
+    """Open-loop controller: the command is the reference's body velocity (eq. 8 with u = 0)."""
+
+    name = "feedforward"
+    log_columns: tuple[str, ...] = ()
+
+    def reset(self, trajectory, robot) -> None:
+        """Nothing to reset."""
+
+    def command(self, k, t, pose, ref):
+        """Return (V_d, 0, Omega_d) of the reference sample ``ref``."""
+        return ref[3], 0.0, ref[4]
+
+    def log_values(self) -> tuple:
+        return ()
+
+
+register("feedforward", lambda cfg: FeedForward(), "desired body velocity only, no feedback")

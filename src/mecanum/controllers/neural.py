@@ -1,0 +1,154 @@
+"""The paper's neural controller: a 3-h-3 network imitating the reference law online.
+
+Every control step (NOTES items 8-10): the input is the tracking error (robot frame by
+default), the supervisor (the reference law) gives the correction u_r, the network's
+output u_n is the correction actually applied, q_n = [V_d, 0, Omega_d] - u_n (eq. 8), and
+one back-propagation step (eq. 9) pulls u_n toward u_r. In ``act-then-learn`` order (the
+default) the command uses u_n from before this step's update.
+
+A divergence guard checks every output and every updated parameter: a non-finite value or
+one beyond ``weight_bound`` never reaches the wheels. With ``guard = "stop"`` the run ends
+with a :class:`~mecanum.controllers.base.DivergenceError` naming the step; with
+``"fallback"`` the step is driven by the reference law, the bad update is discarded, and
+the event is logged (column ``guard``).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .base import DivergenceError, register
+from .network import FastNetwork, initial_params, param_names
+from .reference import ReferenceController, make_schedule, tracking_errors
+
+__all__ = ["NeuralController", "read_weights_csv"]
+
+
+def read_weights_csv(path, hidden: int = 3) -> list[float]:
+    """The last row's parameters of a ``weights.csv`` (columns step, W1_.., b1_.., W2_.., b2_..)."""
+    from ..config import ConfigError
+
+    p = Path(path)
+    names = param_names(hidden)
+    try:
+        with p.open(newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except OSError as exc:
+        raise ConfigError(f"network.weights_file: cannot read {p} ({exc.strerror or exc})") from None
+    if len(rows) < 2:
+        raise ConfigError(f"network.weights_file: {p} has no data rows")
+    header = rows[0]
+    missing = [n for n in names if n not in header]
+    if missing:
+        raise ConfigError(f"network.weights_file: {p} lacks columns {', '.join(missing[:4])} "
+                          f"(is it for hidden = {hidden}?)")
+    last = rows[-1]
+    try:
+        vals = [float(last[header.index(n)]) for n in names]
+    except (ValueError, IndexError):
+        raise ConfigError(f"network.weights_file: {p} last row is not all numbers") from None
+    if not all(math.isfinite(v) for v in vals):
+        raise ConfigError(f"network.weights_file: {p} last row holds a non-finite weight")
+    return vals
+
+
+class NeuralController:
+    """The online-trained network driving the robot, supervised by a reference controller.
+
+    Parameters
+    ----------
+    hidden : int
+        Hidden neurons h (the paper: 3).
+    learning_rate : float
+        alpha of eq. 9; 0 freezes the network.
+    params : sequence of float or None
+        Initial flat parameters (``weights.csv`` order); None = zeros.
+    supervisor : ReferenceController or None
+        The reference law giving u_r (default: the error-scheduled law).
+    input_frame : {"robot", "world"}
+        Network input: robot-frame error e_R (default) or world-frame error e.
+    order : {"act-then-learn", "learn-then-act"}
+        Whether the command uses the output before (default) or after this step's update.
+    guard : {"stop", "fallback"}
+        What the divergence guard does (module docstring).
+    weight_bound : float
+        Largest allowed |parameter| and |output|.
+    """
+
+    name = "nn"
+
+    def __init__(self, hidden=3, learning_rate=1.0, params=None, supervisor=None, input_frame="robot",
+                 order="act-then-learn", guard="stop", weight_bound=1e3):
+        self.hidden = hidden
+        self.initial = list(params) if params is not None else [0.0] * (7 * hidden + 3)
+        self.net = FastNetwork(hidden, self.initial, learning_rate)
+        self.supervisor = supervisor if supervisor is not None else ReferenceController()
+        self.world_input = input_frame == "world"
+        self.learn_first = order == "learn-then-act"
+        self.fallback = guard == "fallback"
+        self.bound = float(weight_bound)
+        self.log_columns = ("ur1", "ur2", "ur3", "un1", "un2", "un3", "cost", "guard", *param_names(hidden))
+        self.guard_events: list[int] = []
+        self._last: tuple = ()
+
+    def reset(self, trajectory=None, robot=None) -> None:
+        """Restore the initial parameters and clear the guard's event list."""
+        self.net.params = list(self.initial)
+        self.guard_events = []
+        self.supervisor.reset(trajectory, robot)
+
+    def _ok(self, u, p) -> bool:
+        b = self.bound
+        s = sum(p)
+        return (abs(u[0]) <= b and abs(u[1]) <= b and abs(u[2]) <= b and s == s
+                and max(p) <= b and min(p) >= -b)
+
+    def command(self, k, t, pose, ref):
+        """Body twist q_n = [V_d, 0, Omega_d] - u_n (m/s, m/s, rad/s); trains the network once."""
+        ex, ey, eph, exr, eyr = tracking_errors(pose, ref)
+        vd, omd = ref[3], ref[4]
+        vx_r, vy_r, om_r = self.supervisor.law(t, exr, eyr, eph, ref)
+        r0, r1, r2 = vd - vx_r, -vy_r, omd - om_r
+        net = self.net
+        before = net.params
+        if self.world_input:
+            x0, x1 = ex, ey
+        else:
+            x0, x1 = exr, eyr
+        un, cost = net.train_step(x0, x1, eph, r0, r1, r2)
+        if self.learn_first:
+            un = net.forward(x0, x1, eph)
+        guard = 0
+        if not self._ok(un, net.params):
+            what = ("its output" if not all(abs(v) <= self.bound for v in un) else "a weight")
+            if not self.fallback:
+                raise DivergenceError(
+                    f"network diverged at step {k} (t = {t:.2f} s): {what} is non-finite or beyond "
+                    f"network.weight_bound = {self.bound:g}; lower network.learning_rate or the controller gains, "
+                    "or set network.guard = \"fallback\"")
+            net.params = before
+            self.guard_events.append(k)
+            guard = 1
+            un = (r0, r1, r2)  # the reference law's own correction drives this step
+        self._last = (r0, r1, r2, un[0], un[1], un[2], cost, guard, *before)
+        return vd - un[0], -un[1], omd - un[2]
+
+    def log_values(self) -> tuple:
+        return self._last
+
+
+def _from_config(cfg):
+    n = cfg.network
+    if n.weights_file:
+        params = read_weights_csv(n.weights_file, n.hidden)
+    else:
+        params = initial_params(n.hidden, n.init, n.init_scale, np.random.default_rng(n.seed))
+    return NeuralController(n.hidden, n.learning_rate, params, ReferenceController(make_schedule(cfg.controller)),
+                            n.input_frame, n.order, n.guard, n.weight_bound)
+
+
+register("nn", _from_config, "the paper's online-trained 3-h-3 network (eqs. 7-9)")

@@ -1,0 +1,114 @@
+"""The reference (supervisory) kinematic controller with time-varying gains (NOTES item 7).
+
+Holonomic tracking law on the robot-frame error e_R = [e_x, e_y, e_phi]:
+
+    V_x = V_d cos(e_phi) + K1 e_x,   V_y = V_d sin(e_phi) + K2 e_y,   Omega = Omega_d + K3 e_phi
+
+With V = 1/2 |e_R|^2 this gives dV/dt = -(K1 e_x^2 + K2 e_y^2 + K3 e_phi^2): exponentially
+stable for any positive gains. Its correction is u_r = [V_d, 0, Omega_d] - [V_x, V_y, Omega].
+The gains come from a schedule, a function of time and state; the default is the
+error-dependent one (docs/decisions.md#gains).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..geometry import wrap_angle_scalar
+from .base import register
+
+__all__ = ["ConstantGains", "ErrorGains", "SpeedGains", "ReferenceController", "make_schedule", "tracking_errors"]
+
+
+@dataclass(frozen=True)
+class ConstantGains:
+    """K_i = a_i (1/s)."""
+
+    a: tuple[float, float, float] = (3.0, 3.0, 3.0)
+
+    def __call__(self, t, ex, ey, eph, vd, omd):
+        """Gains (K1, K2, K3) in 1/s at time t (s) for robot-frame errors and reference speeds."""
+        return self.a
+
+
+@dataclass(frozen=True)
+class ErrorGains:
+    """K_i = a_i + b_i |e_i|: stiffer the further the robot is off the path."""
+
+    a: tuple[float, float, float] = (3.0, 3.0, 3.0)
+    b: tuple[float, float, float] = (20.0, 20.0, 20.0)
+
+    def __call__(self, t, ex, ey, eph, vd, omd):
+        """Gains (K1, K2, K3) in 1/s."""
+        a, b = self.a, self.b
+        return a[0] + b[0] * abs(ex), a[1] + b[1] * abs(ey), a[2] + b[2] * abs(eph)
+
+
+@dataclass(frozen=True)
+class SpeedGains:
+    """K_i = a_i + c_v V_d + c_w |Omega_d|: stiffer when the path asks for more motion."""
+
+    a: tuple[float, float, float] = (3.0, 3.0, 3.0)
+    c_v: float = 5.0
+    c_w: float = 1.0
+
+    def __call__(self, t, ex, ey, eph, vd, omd):
+        """Gains (K1, K2, K3) in 1/s."""
+        extra = self.c_v * abs(vd) + self.c_w * abs(omd)
+        a = self.a
+        return a[0] + extra, a[1] + extra, a[2] + extra
+
+
+def make_schedule(controller_cfg):
+    """The gain schedule named by a :class:`~mecanum.config.ControllerConfig`."""
+    c = controller_cfg
+    if c.schedule == "constant":
+        return ConstantGains(tuple(c.a))
+    if c.schedule == "error":
+        return ErrorGains(tuple(c.a), tuple(c.b))
+    return SpeedGains(tuple(c.a), c.c_v, c.c_w)
+
+
+def tracking_errors(pose, ref):
+    """World and robot-frame errors as floats: (e_x, e_y, e_phi, e_xR, e_yR) (eqs. 3-4)."""
+    x, y, phi = pose
+    ex = ref[0] - x
+    ey = ref[1] - y
+    eph = wrap_angle_scalar(ref[2] - phi)
+    c, s = math.cos(phi), math.sin(phi)
+    return ex, ey, eph, c * ex + s * ey, -s * ex + c * ey
+
+
+class ReferenceController:
+    """The reference law alone driving the robot; also the supervisor of the neural controller."""
+
+    name = "reference"
+    log_columns = ("ur1", "ur2", "ur3")
+
+    def __init__(self, schedule=None):
+        self.schedule = schedule if schedule is not None else ErrorGains()
+        self._last = (0.0, 0.0, 0.0)
+
+    def reset(self, trajectory=None, robot=None) -> None:
+        self._last = (0.0, 0.0, 0.0)
+
+    def law(self, t, exr, eyr, eph, ref):
+        """The law's command (V_x, V_y, Omega) for robot-frame errors (m, m, rad) at time t (s)."""
+        vd, omd = ref[3], ref[4]
+        k1, k2, k3 = self.schedule(t, exr, eyr, eph, vd, omd)
+        return vd * math.cos(eph) + k1 * exr, vd * math.sin(eph) + k2 * eyr, omd + k3 * eph
+
+    def command(self, k, t, pose, ref):
+        """Body twist (m/s, m/s, rad/s) for the measured pose and reference sample."""
+        _, _, eph, exr, eyr = tracking_errors(pose, ref)
+        vx, vy, om = self.law(t, exr, eyr, eph, ref)
+        self._last = (ref[3] - vx, -vy, ref[4] - om)
+        return vx, vy, om
+
+    def log_values(self):
+        return self._last
+
+
+register("reference", lambda cfg: ReferenceController(make_schedule(cfg.controller)),
+         "the reference kinematic law with scheduled gains (NOTES item 7)")

@@ -1,0 +1,55 @@
+"""Safe output: atomic file writes and output-folder handling.
+
+Every result file is written to a temporary file in the same folder and renamed into
+place, so a reader never sees a half-written file, whatever happens mid-run
+(docs/decisions.md#atomic-output).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+
+from .config import ConfigError
+
+__all__ = ["atomic_writer", "atomic_write_bytes", "prepare_output_dir"]
+
+
+@contextlib.contextmanager
+def atomic_writer(path, mode: str = "w", newline: str | None = ""):
+    """Open a temporary sibling of ``path`` for writing; rename it over ``path`` on success.
+
+    On an exception the temporary file is removed and ``path`` is left as it was.
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        kwargs = {} if "b" in mode else {"encoding": "utf-8", "newline": newline}
+        with os.fdopen(fd, mode, **kwargs) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_bytes(path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically."""
+    with atomic_writer(path, "wb") as fh:
+        fh.write(data)
+
+
+def prepare_output_dir(path, overwrite: bool = False, option: str = "--out") -> Path:
+    """Create the output folder ``path``; refuse a non-empty existing one unless ``overwrite``."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ConfigError(f"{option}: {p} exists and is not a folder")
+    if p.is_dir() and any(p.iterdir()) and not overwrite:
+        raise ConfigError(f"{option}: {p} already holds files; choose another folder or pass --overwrite")
+    p.mkdir(parents=True, exist_ok=True)
+    return p

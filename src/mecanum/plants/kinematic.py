@@ -1,0 +1,95 @@
+"""The kinematic plant (the paper's model): wheel speeds -> J+ -> exact SE(2) integration.
+
+No slip, no inertia. Options model the scenarios of the benchmark suite: an ``actual``
+robot whose geometry differs from the controller's (e.g. wheel-radius mismatch), a
+first-order actuator lag, and sudden displacements ("pushes") at given times.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..geometry import integrate_twist_scalar
+from ..robot import Robot
+
+__all__ = ["KinematicPlant"]
+
+
+class KinematicPlant:
+    """Wheel speeds (rad/s) -> body twist by J+ -> pose by the SE(2) exponential (or Euler).
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot's true geometry.
+    integrator : {"exact", "euler"}
+        Pose integration over one step.
+    wheel_radii : 4 floats or None
+        True radius of each wheel (m, FL, FR, RL, RR) when they differ from ``robot``'s
+        (a mismatch the controller does not know of).
+    lag_tau : float
+        First-order actuator time constant (s); 0 means ideal wheels. Integrated exactly
+        for wheel speed, with ``substeps`` pose sub-steps per control step.
+    pushes : sequence of (t, dx, dy)
+        Sudden world-frame displacements (m) applied at the first step starting at or after t (s).
+    """
+
+    log_columns = ("w_fl_act", "w_fr_act", "w_rl_act", "w_rr_act")
+
+    def __init__(self, robot: Robot | None = None, integrator: str = "exact", wheel_radii=None,
+                 lag_tau: float = 0.0, pushes=(), substeps: int = 10):
+        self.robot = robot or Robot()
+        self.exact = integrator == "exact"
+        r = self.robot.wheel_radius
+        self.radii = tuple(float(v) for v in wheel_radii) if wheel_radii is not None else (r, r, r, r)
+        self.lag_tau = float(lag_tau)
+        self.substeps = int(substeps) if self.lag_tau > 0 else 1
+        self.pushes = sorted((float(t), float(dx), float(dy)) for t, dx, dy in pushes)
+        self.pose = (0.0, 0.0, 0.0)
+        self.t = 0.0
+        self._w = (0.0, 0.0, 0.0, 0.0)
+        self._next_push = 0
+
+    def reset(self, pose, rng=None):
+        """Put the robot at ``pose`` (x, y, phi), wheels at rest, clock at 0."""
+        self.pose = tuple(float(v) for v in pose)
+        self.t = 0.0
+        self._w = (0.0, 0.0, 0.0, 0.0)
+        self._next_push = 0
+        return self.pose
+
+    def _twist(self, w):
+        """Body twist of wheel speeds w on wheels of the true radii (J+ with per-wheel radius)."""
+        r0, r1, r2, r3 = self.radii
+        s0, s1, s2, s3 = w[0] * r0, w[1] * r1, w[2] * r2, w[3] * r3  # rim speeds
+        lev = self.robot.lever
+        return (0.25 * (s0 + s1 + s2 + s3), 0.25 * (-s0 + s1 + s2 - s3), 0.25 * (-s0 + s1 - s2 + s3) / lev)
+
+    def step(self, wheels, dt):
+        """Hold ``wheels`` (rad/s) for dt seconds; return the new pose."""
+        x, y, phi = self.pose
+        while self._next_push < len(self.pushes) and self.pushes[self._next_push][0] <= self.t + 1e-12:
+            _, dx, dy = self.pushes[self._next_push]
+            x, y = x + dx, y + dy
+            self._next_push += 1
+        if self.lag_tau <= 0.0:
+            self._w = tuple(wheels)
+            vx, vy, om = self._twist(self._w)
+            x, y, phi = integrate_twist_scalar(x, y, phi, vx, vy, om, dt, self.exact)
+        else:
+            h = dt / self.substeps
+            a = math.exp(-h / self.lag_tau)
+            w = self._w
+            for _ in range(self.substeps):
+                w_new = tuple(c + (wi - c) * a for wi, c in zip(w, wheels))
+                mid = tuple(0.5 * (p + q) for p, q in zip(w, w_new))
+                vx, vy, om = self._twist(mid)
+                x, y, phi = integrate_twist_scalar(x, y, phi, vx, vy, om, h, self.exact)
+                w = w_new
+            self._w = w
+        self.t += dt
+        self.pose = (x, y, phi)
+        return self.pose
+
+    def log_values(self):
+        return self._w

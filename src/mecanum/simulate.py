@@ -1,0 +1,206 @@
+"""The closed loop: trajectory -> controller -> robot (IK, saturation) -> plant -> log.
+
+:class:`Simulation` follows Gymnasium's shape: ``reset(seed)`` puts everything at the
+start, ``step()`` advances one control period, ``run(seed)`` does the whole trajectory and
+returns a :class:`Result`. Rendering is elsewhere (:mod:`mecanum.figures`).
+
+Each control step k = 0..N-1, at t_k = k dt:
+
+1. the true pose q_k; the measured pose = q_k + seeded sensor noise (if any);
+2. the controller maps (k, t_k, measured pose, reference sample k) to a body twist;
+3. the robot turns it into wheel speeds by J, scaled together under max_wheel_speed;
+4. the plant holds those wheel speeds for dt and returns q_(k+1).
+
+The log row of step k holds the true pose and errors *before* acting, and the command.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+
+import numpy as np
+
+from .controllers.base import DivergenceError
+from .geometry import wrap_angle_scalar
+from .plants.base import PlantError
+
+__all__ = ["Simulation", "Result", "simulate", "BASE_COLUMNS", "PoseError"]
+
+BASE_COLUMNS = ("t", "x", "y", "phi", "x_d", "y_d", "phi_d", "v_d", "omega_d", "ex", "ey", "ephi", "exr", "eyr",
+                "ephir", "vx_cmd", "vy_cmd", "omega_cmd", "w_fl", "w_fr", "w_rl", "w_rr")
+
+
+class PoseError(RuntimeError):
+    """A measured pose was non-finite: it is never turned into a wheel command."""
+
+
+class Result:
+    """Every logged signal of one run, as arrays keyed by column name (SI units).
+
+    ``columns`` is the ordered list of names; ``result["ex"]`` is an array of length N (one
+    per control step). ``final_pose`` is the true pose after the last step; ``info`` holds
+    run facts (guard events, controller name, step compute times in ns when measured).
+    """
+
+    def __init__(self, columns, data: np.ndarray, final_pose, dt: float, info: dict | None = None):
+        self.columns = list(columns)
+        self.data = data
+        self._index = {c: i for i, c in enumerate(self.columns)}
+        self.final_pose = tuple(final_pose)
+        self.dt = dt
+        self.info = info or {}
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.data[:, self._index[name]]
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._index
+
+    def __len__(self) -> int:
+        return len(self.data)
+
+    @property
+    def steps(self) -> int:
+        """Number of control steps logged."""
+        return len(self.data)
+
+    def to_csv(self, path, columns=None) -> None:
+        """Write the chosen columns (default: all) to ``path`` atomically, full float precision."""
+        from .io import atomic_writer
+
+        cols = list(columns) if columns is not None else self.columns
+        idx = [self._index[c] for c in cols]
+        with atomic_writer(path) as fh:
+            w = csv.writer(fh)
+            w.writerow(cols)
+            for row in self.data[:, idx].tolist():
+                w.writerow([repr(v) for v in row])
+
+    def metrics(self) -> dict:
+        """Tracking metrics of this run (see :func:`mecanum.metrics.tracking_metrics`)."""
+        from .metrics import tracking_metrics
+
+        return tracking_metrics(self)
+
+
+class Simulation:
+    """One robot, one controller, one plant, one trajectory.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The sampled reference (N+1 samples, N control steps).
+    controller : Controller
+        Anything following :class:`mecanum.controllers.base.Controller`.
+    plant : Plant
+        Anything following :class:`mecanum.plants.base.Plant`.
+    robot : Robot
+        The controller's model of the robot (IK and wheel-speed saturation).
+    initial_pose : (x, y, phi) or None
+        Start pose (m, m, rad); None = the trajectory's first sample.
+    noise : (sigma_xy, sigma_phi) or None
+        Gaussian measurement noise (m, rad), drawn from the run's seeded generator.
+    time_controller : bool
+        Measure each ``command`` call with ``time.perf_counter_ns`` (``info["step_ns"]``).
+    """
+
+    def __init__(self, trajectory, controller, plant, robot, initial_pose=None, noise=None,
+                 time_controller: bool = False):
+        self.trajectory = trajectory
+        self.controller = controller
+        self.plant = plant
+        self.robot = robot
+        self.initial_pose = None if initial_pose is None else tuple(float(v) for v in initial_pose)
+        self.noise = noise
+        self.time_controller = time_controller
+        self._refs = trajectory.references()
+        self.k = 0
+        self.pose = (0.0, 0.0, 0.0)
+        self.rng = np.random.default_rng(0)
+
+    def reset(self, seed: int = 0):
+        """Reset controller, plant and noise generator; return the initial true pose."""
+        self.rng = np.random.default_rng(seed)
+        r0 = self._refs[0]
+        start = self.initial_pose if self.initial_pose is not None else (r0[0], r0[1], r0[2])
+        self.controller.reset(self.trajectory, self.robot)
+        self.pose = tuple(self.plant.reset(start, self.rng))
+        self.k = 0
+        return self.pose
+
+    @property
+    def done(self) -> bool:
+        """True once all N control steps are taken."""
+        return self.k >= len(self._refs) - 1
+
+    def _measure(self):
+        x, y, phi = self.pose
+        if self.noise is not None:
+            sxy, sphi = self.noise
+            n = self.rng.standard_normal(3)
+            x, y, phi = x + sxy * n[0], y + sxy * n[1], wrap_angle_scalar(phi + sphi * n[2])
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(phi)):
+            raise PoseError(f"step {self.k}: measured pose ({x}, {y}, {phi}) is not finite; no command sent")
+        return x, y, phi
+
+    def step(self):
+        """One control step; returns (log row as a tuple, new true pose)."""
+        k = self.k
+        dt = self.trajectory.dt
+        t = k * dt
+        ref = self._refs[k]
+        meas = self._measure()
+        if self.time_controller:
+            t0 = time.perf_counter_ns()
+            vx, vy, om = self.controller.command(k, t, meas, ref)
+            self._ns.append(time.perf_counter_ns() - t0)
+        else:
+            vx, vy, om = self.controller.command(k, t, meas, ref)
+        w = self.robot.wheel_speeds_scalar(vx, vy, om)
+        x, y, phi = self.pose
+        ex, ey = ref[0] - x, ref[1] - y
+        eph = wrap_angle_scalar(ref[2] - phi)
+        c, s = math.cos(phi), math.sin(phi)
+        row = (t, x, y, phi, ref[0], ref[1], ref[2], ref[3], ref[4], ex, ey, eph, c * ex + s * ey, -s * ex + c * ey,
+               eph, vx, vy, om, *w, *self.controller.log_values(), *self.plant.log_values())
+        self.pose = self.plant.step(w, dt)
+        self.k = k + 1
+        return row, self.pose
+
+    def run(self, seed: int = 0) -> Result:
+        """Reset with ``seed`` and run every control step; return the :class:`Result`.
+
+        Raises DivergenceError (network guard), PoseError (non-finite measurement) or
+        PlantError (physics divergence), each naming the step.
+        """
+        self.reset(seed)
+        self._ns: list[int] = []
+        rows = []
+        append = rows.append
+        n = len(self._refs) - 1
+        step = self.step
+        for _ in range(n):
+            row, _pose = step()
+            append(row)
+        cols = BASE_COLUMNS + tuple(self.controller.log_columns) + tuple(getattr(self.plant, "log_columns", ()))
+        info = {"controller": getattr(self.controller, "name", type(self.controller).__name__),
+                "guard_events": list(getattr(self.controller, "guard_events", []))}
+        if self.time_controller:
+            info["step_ns"] = np.asarray(self._ns, dtype=np.int64)
+        return Result(cols, np.array(rows, dtype=float), self.pose, self.trajectory.dt, info)
+
+
+def simulate(trajectory, controller, plant=None, robot=None, initial_pose=None, noise=None, seed: int = 0,
+             time_controller: bool = False) -> Result:
+    """Run one closed loop and return its :class:`Result` (defaults: paper robot, kinematic plant)."""
+    from .plants.kinematic import KinematicPlant
+    from .robot import Robot
+
+    robot = robot or Robot()
+    plant = plant or KinematicPlant(robot)
+    return Simulation(trajectory, controller, plant, robot, initial_pose, noise, time_controller).run(seed)
+
+
+__all__ += ["DivergenceError", "PlantError"]
