@@ -1,0 +1,69 @@
+"""The ``mecanum`` command line: argument parsing and printing only.
+
+Each sub-command lives in its own module of this package, exposing ``add_parser(sub)`` and
+``run(args) -> int``; :data:`COMMANDS` lists them. Every command calls the library.
+
+Exit status: 0 success; 2 bad input (one line on stderr, no traceback: ConfigError,
+DivergenceError from a gain that makes the network diverge, ...); 1 an internal error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+__all__ = ["main", "COMMANDS"]
+
+#: Sub-command modules, in the order ``--help`` shows them.
+COMMANDS = ["trajectory", "run", "train", "bench", "export_c", "verify_c", "sweep"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2, like every other bad input
+        self.exit(2, f"mecanum: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full argument parser with every available sub-command."""
+    from .. import __version__
+
+    p = _Parser(prog="mecanum", description="Trajectory tracking control of four-mecanum-wheel mobile robots "
+                                            "(Ly et al. 2023 and beyond).")
+    p.add_argument("--version", action="version", version=f"mecanum {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in COMMANDS:
+        try:
+            mod = importlib.import_module(f".{name}", __package__)
+        except ModuleNotFoundError as exc:
+            if exc.name == f"{__package__}.{name}":
+                continue  # a command not built yet
+            raise
+        mod.add_parser(sub)
+    return p
+
+
+def main(argv=None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    from ..config import ConfigError
+    from ..controllers.base import DivergenceError
+    from ..plants.base import PlantError
+    from ..simulate import PoseError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 0
+    try:
+        return int(args.func(args) or 0)
+    except (ConfigError, DivergenceError, PoseError, PlantError) as exc:
+        print(f"mecanum: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("mecanum: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,31 @@
+"""Helpers shared by the sub-commands: common options, config loading, output folders."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..config import load_config
+
+__all__ = ["add_config_option", "add_out_option", "load", "out_dir"]
+
+
+def add_config_option(p) -> None:
+    p.add_argument("--config", metavar="F", help="TOML configuration file (any subset of fields; "
+                                                 "the rest take the paper's defaults)")
+
+
+def add_out_option(p, default: str) -> None:
+    p.add_argument("--out", metavar="DIR", default=default, help=f"output folder (default: {default})")
+    p.add_argument("--overwrite", action="store_true", help="allow writing into a non-empty output folder")
+
+
+def load(args):
+    """The validated configuration named by ``--config`` (defaults without it)."""
+    return load_config(args.config)
+
+
+def out_dir(args) -> Path:
+    """Create ``--out``; refuse a non-empty folder unless ``--overwrite``."""
+    from ..io import prepare_output_dir
+
+    return prepare_output_dir(args.out, overwrite=args.overwrite)

@@ -1,0 +1,32 @@
+"""``mecanum trajectory``: sample the configured trajectory, write CSV and two figures."""
+
+from __future__ import annotations
+
+from .common import add_config_option, add_out_option, load, out_dir
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("trajectory", help="sample the configured trajectory; write CSV and figures",
+                       description="Sample the configured trajectory (path + timing profile) and write "
+                                   "trajectory.csv, path.png (path with control points, like the paper's "
+                                   "Fig. 3), velocities.png (V_d and Omega_d, Fig. 4) and config.toml.")
+    add_config_option(p)
+    add_out_option(p, "trajectory_out")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..experiment import build_trajectory, write_config
+    from ..figures import save_path_figure, save_velocity_figure
+
+    cfg = load(args)
+    traj = build_trajectory(cfg)
+    out = out_dir(args)
+    traj.to_csv(out / "trajectory.csv")
+    save_path_figure(traj, out / "path.png")
+    save_velocity_figure(traj, out / "velocities.png")
+    write_config(cfg, out / "config.toml")
+    print(f"{traj.steps} control steps over {traj.t[-1]:.1f} s, path length {traj.length():.3f} m, "
+          f"V_d in [{traj.v.min():.3f}, {traj.v.max():.3f}] m/s")
+    print(f"wrote {out}/: trajectory.csv path.png velocities.png config.toml")
+    return 0
