@@ -1,0 +1,247 @@
+"""The physics plant: the robot simulated in MuJoCo, behind the plant protocol.
+
+Needs the ``physics`` extra (``pip install 'mecanum[physics]'``, which installs
+``mujoco-core``, the engine without its viewer); MuJoCo is imported when a
+:class:`MujocoPlant` is made, never at package import. Importing this module registers the
+plant as ``simulation.plant = "mujoco"`` (see :func:`mecanum.experiment.register_plant`).
+
+Each control step holds the commanded wheel speeds as velocity-servo set points for dt
+seconds of physics (``dt / physics.timestep`` sub-steps); the pose (x, y, yaw) is read from
+the chassis body. The step loop counts steps (MuJoCo resets its clock to 0 when it
+diverges) and checks MuJoCo's warnings and the state after every control step: a divergence
+raises :class:`~mecanum.plants.base.PlantError` naming the control step.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from ..robot import Robot
+from .base import PlantError
+from .mjcf import PhysicsParams, build_mjcf, wheel_layout
+
+__all__ = ["MujocoPlant", "params_from_config", "import_mujoco", "LOG_COLUMNS"]
+
+LOG_COLUMNS = ("w_fl_act", "w_fr_act", "w_rl_act", "w_rr_act",
+               "tau_fl", "tau_fr", "tau_rl", "tau_rr",
+               "slip_vx", "slip_vy", "slip_omega")
+
+
+def import_mujoco():
+    """The ``mujoco`` module, or ImportError telling how to install it."""
+    try:
+        import mujoco
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError("the MuJoCo plant needs the physics extra: pip install 'mecanum[physics]' "
+                          f"(mujoco-core); {exc}") from None
+    return mujoco
+
+
+def params_from_config(pc) -> PhysicsParams:
+    """:class:`PhysicsParams` from a ``[physics]`` section (:class:`mecanum.config.PhysicsConfig`)."""
+    return PhysicsParams(
+        wheel_model=pc.wheel_model, rollers=pc.rollers, roller_radius_ratio=pc.roller_radius_ratio,
+        chassis_size=tuple(pc.chassis_size), chassis_mass=pc.chassis_mass,
+        chassis_inertia=None if pc.chassis_inertia is None else tuple(pc.chassis_inertia), payload=pc.payload,
+        wheel_mass=pc.wheel_mass, friction=pc.friction, actuator_gain=pc.actuator_gain,
+        torque_limit=pc.torque_limit, armature=pc.armature, timestep=pc.timestep,
+        contact_timeconst=pc.contact_timeconst)
+
+
+def _yaw(q0, q1, q2, q3) -> float:
+    return math.atan2(2.0 * (q0 * q3 + q1 * q2), 1.0 - 2.0 * (q2 * q2 + q3 * q3))
+
+
+class MujocoPlant:
+    """Wheel-speed commands -> MuJoCo physics -> the chassis pose.
+
+    Parameters
+    ----------
+    robot : Robot
+        Geometry of the simulated robot (wheel radius, L, d).
+    params : PhysicsParams
+        Masses, wheel model, actuators, contact and step (see :mod:`mecanum.plants.mjcf`).
+    pushes : sequence of (t, jx, jy)
+        Impulses (N s) in the robot frame (jx forward, jy to the left) on the chassis, starting
+        at the first control step that begins at or after t (s), spread over ``push_duration``.
+    push_duration : float
+        Time (s) over which each push's impulse is applied as a constant force.
+    settle : float
+        Seconds of physics with the wheels held still at each reset, so the robot rests on
+        its contacts before the run starts (the clock is then set back to 0).
+
+    Log columns (values at the start of each control step): achieved wheel speeds (rad/s),
+    wheel torques (N m), and the slip twist: measured chassis body twist minus J+ of the
+    achieved wheel speeds (m/s, m/s, rad/s); zero for an ideal mecanum wheel.
+    """
+
+    log_columns = LOG_COLUMNS
+
+    def __init__(self, robot: Robot | None = None, params: PhysicsParams | None = None, pushes=(),
+                 push_duration: float = 0.02, settle: float = 0.1):
+        self.mujoco = mj = import_mujoco()
+        self.robot = robot or Robot()
+        self.params = params or PhysicsParams()
+        self.xml = build_mjcf(self.robot, self.params)
+        try:
+            self.model = mj.MjModel.from_xml_string(self.xml)
+        except ValueError as exc:  # compile errors come as ValueError
+            raise PlantError(f"MuJoCo could not compile the generated model: {exc}") from None
+        self.data = mj.MjData(self.model)
+        self.pushes = sorted((float(t), float(jx), float(jy)) for t, jx, jy in pushes)
+        self.push_duration = float(push_duration)
+        self.settle = float(settle)
+        m = self.model
+        self._root_q = m.jnt_qposadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, "root")]
+        self._root_v = m.jnt_dofadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, "root")]
+        self._chassis = mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, "chassis")
+        self._act = [mj.mj_name2id(m, mj.mjtObj.mjOBJ_ACTUATOR, f"motor_{w.short}") for w in wheel_layout(self.robot)]
+        self._warn = [int(mj.mjtWarning.mjWARN_BADQACC), int(mj.mjtWarning.mjWARN_BADQVEL),
+                      int(mj.mjtWarning.mjWARN_BADQPOS)]
+        self.k = 0
+        self.t = 0.0
+        self.pose = (0.0, 0.0, 0.0)
+        self.wall_time = 0.0
+        self.sim_time = 0.0
+        self._next_push = 0
+        self._phys_t = 0.0
+        self._log = (0.0,) * len(LOG_COLUMNS)
+
+    # --- protocol -------------------------------------------------------------------------
+    def reset(self, pose, rng=None):
+        """Put the robot at rest at ``pose`` (x, y, phi) on the floor; clock and step count to 0."""
+        mj, m, d = self.mujoco, self.model, self.data
+        x, y, phi = (float(v) for v in pose)
+        mj.mj_resetData(m, d)
+        qa = self._root_q
+        d.qpos[qa:qa + 3] = (x, y, self.robot.wheel_radius)
+        d.qpos[qa + 3:qa + 7] = (math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2))
+        d.ctrl[:] = 0.0
+        n_settle = int(round(self.settle / m.opt.timestep))
+        if n_settle:
+            mj.mj_step(m, d, nstep=n_settle)
+            self._phys_t = n_settle * m.opt.timestep
+            self._check("reset (settling)")
+            d.qpos[qa:qa + 2] = (x, y)     # undo any creep while settling
+            d.qvel[:] = 0.0
+        d.time = 0.0
+        self._phys_t = 0.0
+        for i in range(len(d.warning)):
+            d.warning[i].number = 0
+        mj.mj_forward(m, d)
+        self.k = 0
+        self.t = 0.0
+        self._next_push = 0
+        self.pose = (x, y, phi)
+        self._phi_cont = phi
+        self._log = self._measure_log()
+        return self.pose
+
+    def step(self, wheels, dt):
+        """Hold ``wheels`` (rad/s, FL, FR, RL, RR) for dt seconds of physics; return the new pose."""
+        mj, m, d = self.mujoco, self.model, self.data
+        n = self._substeps(dt)
+        for i, w in zip(self._act, wheels):
+            d.ctrl[i] = w
+        t0 = time.perf_counter()
+        left = n
+        while self._next_push < len(self.pushes) and self.pushes[self._next_push][0] <= self.t + 1e-9:
+            _, jx, jy = self.pushes[self._next_push]
+            self._next_push += 1
+            n_push = min(left, max(1, int(round(self.push_duration / m.opt.timestep))))
+            dur = n_push * m.opt.timestep
+            c, s = math.cos(self.pose[2]), math.sin(self.pose[2])
+            d.xfrc_applied[self._chassis, 0:3] = ((c * jx - s * jy) / dur, (s * jx + c * jy) / dur, 0.0)
+            mj.mj_step(m, d, nstep=n_push)
+            d.xfrc_applied[self._chassis, :] = 0.0
+            left -= n_push
+        if left > 0:
+            mj.mj_step(m, d, nstep=left)
+        self.wall_time += time.perf_counter() - t0
+        self.sim_time += n * m.opt.timestep
+        self._phys_t += n * m.opt.timestep
+        self._check(f"step {self.k} (t = {self.t:.3f} s)")
+        self.k += 1
+        self.t = self.k * dt
+        qa = self._root_q
+        q = d.qpos
+        phi = _yaw(q[qa + 3], q[qa + 4], q[qa + 5], q[qa + 6])
+        # keep yaw continuous like the kinematic plant (no jump at +-pi)
+        self._phi_cont += math.remainder(phi - self._phi_cont, 2.0 * math.pi)
+        self.pose = (float(q[qa]), float(q[qa + 1]), self._phi_cont)
+        self._log = self._measure_log()
+        return self.pose
+
+    def log_values(self):
+        return self._log
+
+    # --- helpers ----------------------------------------------------------------------------
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second spent in MuJoCo since construction."""
+        return self.sim_time / self.wall_time if self.wall_time > 0 else float("nan")
+
+    def _substeps(self, dt: float) -> int:
+        from ..config import ConfigError
+
+        h = self.model.opt.timestep
+        n = int(round(dt / h))
+        if n < 1 or abs(n * h - dt) > 1e-6 * dt:
+            raise ConfigError(f"physics.timestep: must divide the control period {dt:g} s (got {h:g} s)")
+        return n
+
+    def _check(self, where: str) -> None:
+        """Raise PlantError if MuJoCo warned of instability or the state is non-finite or absurd."""
+        d = self.data
+        bad = [self.mujoco.mjtWarning(i).name for i in self._warn if d.warning[i].number > 0]
+        qa = self._root_q
+        q = d.qpos
+        finite = all(math.isfinite(v) for v in q[qa:qa + 7]) and all(math.isfinite(v) for v in d.qvel)
+        reset = abs(d.time - self._phys_t) > 0.5 * self.model.opt.timestep
+        if bad or not finite or reset:
+            why = ", ".join(bad) if bad else ("non-finite state" if not finite else "MuJoCo reset its state")
+            raise PlantError(f"{where}: MuJoCo physics diverged ({why}); try a smaller physics.actuator_gain, "
+                             "a smaller physics.timestep or a larger physics.armature")
+        # the chassis' z axis must stay up and the robot on the floor
+        qw, qx, qy, qz = q[qa + 3:qa + 7]
+        up = 1.0 - 2.0 * (qx * qx + qy * qy)
+        z = q[qa + 2]
+        if up < 0.5 or not (-self.robot.wheel_radius < z < 1.0):
+            raise PlantError(f"{where}: the simulated robot tipped over or left the floor (z = {z:.3f} m, "
+                             f"tilt = {math.degrees(math.acos(max(-1.0, min(1.0, up)))):.0f} deg)")
+
+    def _measure_log(self):
+        d = self.data
+        w = tuple(float(d.actuator_velocity[i]) for i in self._act)
+        tau = tuple(float(d.actuator_force[i]) for i in self._act)
+        va = self._root_v
+        vxw, vyw = d.qvel[va], d.qvel[va + 1]
+        om = float(d.qvel[va + 5])
+        phi = self.pose[2]
+        c, s = math.cos(phi), math.sin(phi)
+        vx, vy = c * vxw + s * vyw, -s * vxw + c * vyw
+        kx, ky, kom = self.robot.body_twist_scalar(*w)
+        return (*w, *tau, vx - kx, vy - ky, om - kom)
+
+
+def _factory(cfg, robot):
+    """``simulation.plant = "mujoco"``: a MujocoPlant from ``[physics]`` (push at ``push_time``, if set)."""
+    from ..config import ConfigError
+
+    try:
+        import_mujoco()
+    except ImportError as exc:
+        raise ConfigError(f"simulation.plant: {exc}") from None
+    pc = cfg.physics
+    pushes = () if pc.push_time is None else ((pc.push_time, 0.0, pc.push_impulse),)
+    return MujocoPlant(robot, params_from_config(pc), pushes=pushes, push_duration=pc.push_duration)
+
+
+def _register():
+    from ..experiment import register_plant
+
+    register_plant("mujoco", _factory)
+
+
+_register()
