@@ -101,3 +101,46 @@ def write_config(cfg: Config, path, note: str = "") -> None:
 def seeded_rng(seed: int) -> np.random.Generator:
     """The one way this package makes randomness: a numpy Generator from an integer seed."""
     return np.random.default_rng(seed)
+
+
+def pretrain(cfg: Config, trajectory=None):
+    """Offline-train the network on reference-controller runs of the configured path (seeded).
+
+    Returns a :class:`~mecanum.training.FitReport`; see :mod:`mecanum.training`.
+    """
+    from .training import collect_dataset, fit
+
+    data = collect_dataset(cfg, seed=cfg.simulation.seed)
+    return fit(data, cfg.network.hidden, seed=cfg.simulation.seed)
+
+
+def comparison(cfg: Config, trajectory=None, pretrained=None) -> list[tuple[str, object]]:
+    """The paper's table on one path: the network's four variants, the reference law, feed-forward.
+
+    ``pretrained`` is a flat parameter list (from :func:`pretrain` or a weights file);
+    without it the two pre-trained rows are left out. Returns (label, Result) pairs.
+    """
+    from .controllers.neural import NeuralController
+    from .controllers.reference import ReferenceController, make_schedule
+    from .simulate import Simulation
+
+    robot = build_robot(cfg)
+    traj = trajectory if trajectory is not None else build_trajectory(cfg)
+    n = cfg.network
+
+    def sim(ctl):
+        return Simulation(traj, ctl, build_plant(cfg, robot), robot, cfg.simulation.initial_pose).run(
+            cfg.simulation.seed)
+
+    def nn(params, lr):
+        return NeuralController(n.hidden, lr, params, ReferenceController(make_schedule(cfg.controller)),
+                                n.input_frame, n.order, "fallback", n.weight_bound)
+
+    rows = [("nn: zero start, online learning", sim(nn(None, n.learning_rate or 1.0))),
+            ("nn: zero start, frozen", sim(nn(None, 0.0)))]
+    if pretrained is not None:
+        rows += [("nn: pre-trained, online learning", sim(nn(pretrained, n.learning_rate or 1.0))),
+                 ("nn: pre-trained, frozen", sim(nn(pretrained, 0.0)))]
+    rows += [("reference controller alone", sim(build_controller(cfg, "reference"))),
+             ("feed-forward only", sim(build_controller(cfg, "feedforward")))]
+    return rows

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from .config import ConfigError
 
-__all__ = ["atomic_writer", "atomic_write_bytes", "prepare_output_dir"]
+__all__ = ["atomic_writer", "atomic_write_bytes", "prepare_output_dir", "staged_output"]
 
 
 @contextlib.contextmanager
@@ -53,3 +53,22 @@ def prepare_output_dir(path, overwrite: bool = False, option: str = "--out") -> 
         raise ConfigError(f"{option}: {p} already holds files; choose another folder or pass --overwrite")
     p.mkdir(parents=True, exist_ok=True)
     return p
+
+
+@contextlib.contextmanager
+def staged_output(out):
+    """Write a command's files into a hidden staging folder inside ``out``; publish them all at the end.
+
+    On success every file is renamed into ``out`` (each rename atomic); on any exception the
+    staging folder is removed and ``out`` holds nothing new. Yields the staging Path.
+    """
+    import shutil
+
+    out = Path(out)
+    stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
+    try:
+        yield stage
+        for f in sorted(stage.iterdir()):
+            os.replace(f, out / f.name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)

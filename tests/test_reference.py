@@ -1,0 +1,45 @@
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from mecanum import ConstantGains, ErrorGains, ReferenceController, Robot, SpeedGains, make_trajectory, simulate
+from mecanum.paths import get
+
+e_st = st.tuples(st.floats(-0.5, 0.5), st.floats(-0.5, 0.5), st.floats(-1.5, 1.5), st.floats(0, 0.5),
+                 st.floats(-2, 2))
+
+
+@pytest.mark.parametrize("schedule", [ConstantGains(), ErrorGains(), SpeedGains()])
+@given(e=e_st)
+def test_lyapunov_decreases(schedule, e):
+    """dV/dt along the error dynamics (eq. 5) equals -(K1 ex^2 + K2 ey^2 + K3 ephi^2) <= 0."""
+    ex, ey, eph, vd, omd = e
+    ctl = ReferenceController(schedule)
+    vx, vy, om = ctl.law(0.0, ex, ey, eph, (0, 0, 0, vd, omd))
+    # eq. 5 for a holonomic robot: de/dt = [om*ey, -om*ex, 0] + A(eph) [vd, 0, omd] - [vx, vy, om]
+    de = np.array([om * ey + vd * math.cos(eph) - vx, -om * ex + vd * math.sin(eph) - vy, omd - om])
+    dV = float(np.dot([ex, ey, eph], de))
+    k1, k2, k3 = schedule(0.0, ex, ey, eph, vd, omd)
+    assert math.isclose(dV, -(k1 * ex**2 + k2 * ey**2 + k3 * eph**2), abs_tol=1e-12)
+    assert dV <= 1e-15
+
+
+def test_correction_definition():
+    ctl = ReferenceController(ConstantGains((2.0, 3.0, 4.0)))
+    vx, vy, om = ctl.command(0, 0.0, (0.0, 0.0, 0.0), (0.1, 0.2, 0.3, 0.25, 0.5))
+    ur = ctl.log_values()
+    assert np.allclose(ur, (0.25 - vx, -vy, 0.5 - om))
+
+
+@pytest.mark.parametrize("path", ["circle", "default"])
+def test_converges_from_offset(path):
+    traj = make_trajectory(get(path), "paper")
+    start = (traj.x[0] + 0.2, traj.y[0] - 0.15, traj.phi[0] + math.radians(15))
+    res = simulate(traj, ReferenceController(), robot=Robot(), initial_pose=start)
+    pos = np.hypot(res["ex"], res["ey"])
+    assert pos[0] > 0.2
+    tail = slice(len(pos) // 2, None)
+    assert pos[tail].max() < 1e-3 and np.abs(res["ephi"][tail]).max() < math.radians(0.1)
