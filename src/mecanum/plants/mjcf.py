@@ -210,7 +210,8 @@ def build_mjcf(robot: Robot, params: PhysicsParams | None = None) -> str:
     jac = "dense" if fast else "sparse"
     add(f'  <option timestep="{p.timestep:.9g}" integrator="implicitfast" cone="elliptic" jacobian="{jac}" '
         'gravity="0 0 -9.81"/>')
-    add('  <visual><global offwidth="640" offheight="480"/><quality shadowsize="0"/></visual>')
+    add('  <visual><global offwidth="640" offheight="480"/><quality shadowsize="0"/>'
+        '<headlight ambient=".45 .45 .45" diffuse=".5 .5 .5" specular=".1 .1 .1"/></visual>')
     add('  <asset>')
     add('    <texture name="grid" type="2d" builtin="checker" rgb1=".82 .84 .86" rgb2=".70 .72 .75" width="256" '
         'height="256"/>')

@@ -21,7 +21,7 @@ from ..robot import Robot
 from .base import PlantError
 from .mjcf import PhysicsParams, build_mjcf, wheel_layout
 
-__all__ = ["MujocoPlant", "params_from_config", "import_mujoco", "LOG_COLUMNS"]
+__all__ = ["MujocoPlant", "params_from_config", "import_mujoco", "measure_twist", "LOG_COLUMNS"]
 
 LOG_COLUMNS = ("w_fl_act", "w_fr_act", "w_rl_act", "w_rr_act",
                "tau_fl", "tau_fr", "tau_rl", "tau_rr",
@@ -245,3 +245,28 @@ def _register():
 
 
 _register()
+
+
+def measure_twist(robot: Robot, params: PhysicsParams, twist, duration: float = 1.5, skip: float = 0.5,
+                  dt: float = 0.1) -> tuple[float, float, float]:
+    """Open-loop check of the model: hold the wheel speeds of body ``twist`` (m/s, m/s, rad/s).
+
+    The robot starts at rest at the origin; after ``skip`` s of spin-up it is driven for
+    ``duration`` more seconds. Returns the mean achieved body twist over that window,
+    (v_x, v_y, omega), in the robot frame at the window's start. The validation of
+    docs/physics.md compares it with the commanded twist.
+    """
+    plant = MujocoPlant(robot, params)
+    plant.reset((0.0, 0.0, 0.0))
+    w = robot.wheel_speeds_scalar(*twist)
+    for _ in range(int(round(skip / dt))):
+        plant.step(w, dt)
+    x0, y0, p0 = plant.pose
+    n = int(round(duration / dt))
+    for _ in range(n):
+        plant.step(w, dt)
+    x1, y1, p1 = plant.pose
+    T = n * dt
+    c, s = math.cos(p0), math.sin(p0)
+    dx, dy = x1 - x0, y1 - y0
+    return ((c * dx + s * dy) / T, (-s * dx + c * dy) / T, (p1 - p0) / T)
