@@ -170,7 +170,13 @@ class SimulationConfig:
 
 @dataclass(frozen=True)
 class Config:
-    """The whole configuration: one attribute per TOML section."""
+    """The whole configuration: one attribute per TOML section.
+
+    Parameters
+    ----------
+    robot, trajectory, controller, network, simulation :
+        The section objects (RobotConfig, ...), each defaulting to the paper's values.
+    """
 
     robot: RobotConfig = field(default_factory=RobotConfig)
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
@@ -199,9 +205,12 @@ def iter_fields():
             yield sec, f.name, default, f.metadata["spec"]
 
 
-def _closest(name: str, valid) -> str:
-    m = difflib.get_close_matches(name, list(valid), n=1, cutoff=0.5)
-    return f"; did you mean '{m[0]}'?" if m else f"; valid: {', '.join(sorted(valid))}"
+def _closest(name: str, valid, list_all: bool = True) -> str:
+    """"; did you mean 'x'?" for the closest valid name, else (with list_all) the valid names."""
+    m = difflib.get_close_matches(str(name), list(valid), n=1, cutoff=0.5)
+    if m:
+        return f"; did you mean '{m[0]}'?"
+    return f"; valid: {', '.join(sorted(valid))}" if list_all else ""
 
 
 def _is_num(v) -> bool:
@@ -245,7 +254,8 @@ def validate_value(path: str, value: Any, s: Spec) -> Any:
         if not isinstance(value, str):
             raise ConfigError(f"{path}: must be a string (got {type(value).__name__} {value!r})")
         if s.choices and value not in s.choices:
-            raise ConfigError(f"{path}: must be one of {', '.join(s.choices)} (got {value!r}){_closest(value, s.choices)}")
+            raise ConfigError(f"{path}: must be one of {', '.join(s.choices)} (got {value!r})"
+                              f"{_closest(value, s.choices, False)}")
         return value
     if k in ("pose", "floats3"):
         if not (isinstance(value, (list, tuple)) and len(value) == 3 and all(_is_num(x) for x in value)):
@@ -279,7 +289,7 @@ def _check_cross(cfg: Config) -> None:
 
     if cfg.controller.type not in controller_names():
         raise ConfigError(f"controller.type: must be one of {', '.join(controller_names())} "
-                          f"(got {cfg.controller.type!r}){_closest(cfg.controller.type, controller_names())}")
+                          f"(got {cfg.controller.type!r}){_closest(cfg.controller.type, controller_names(), False)}")
     if cfg.trajectory.control_points is None:
         from .paths import names as path_names
 
@@ -312,7 +322,7 @@ def config_from_dict(data: dict) -> Config:
 
 
 def load_config(path=None) -> Config:
-    """Load and validate a TOML configuration file; None gives the defaults."""
+    """Load and validate the TOML configuration file at ``path``; None gives the defaults."""
     if path is None:
         return config_from_dict({})
     p = Path(path)
@@ -366,3 +376,63 @@ def markdown_table() -> str:
         d = "unset" if default is None else _toml_value(default)
         rows.append(f"| `{sec}.{name}` | {s.kind} | {s.unit} | {s.range_text()} | `{d}` | {s.description} |")
     return "\n".join(rows) + "\n"
+
+
+#: Examples of bad input, one per kind of error the validator reports: (what, the input as a
+#: partial configuration, what it means / what to do). README's "errors and what they mean" is
+#: generated from these by running each through the validator (tools/gen_docs.py).
+ERROR_EXAMPLES = [
+    ("a value out of range", {"trajectory": {"max_speed": -1.0}},
+     "the field's range and unit are in docs/configuration.md"),
+    ("NaN or inf", {"network": {"learning_rate": float("nan")}}, "every number must be finite"),
+    ("a wrong type", {"robot": {"track": "wide"}}, "write a number (TOML: 0.27, not \"0.27\")"),
+    ("a whole number expected", {"network": {"hidden": 2.5}}, "counts and seeds are integers"),
+    ("an unknown key", {"trajectory": {"max_sped": 0.3}}, "a typo: the closest valid name is suggested"),
+    ("an unknown section", {"trajectry": {}}, "the valid sections are the headings of docs/configuration.md"),
+    ("a choice not offered", {"trajectory": {"profile": "papr"}}, "the valid choices are listed"),
+    ("too few control points", {"trajectory": {"control_points": [[0, 0]]}}, "a curve needs at least 2 points"),
+    ("a point not finite", {"trajectory": {"control_points": [[0, 0], [1, float("inf")]]}},
+     "the index of the offending point is given"),
+    ("a malformed pose", {"simulation": {"initial_pose": [0, 0]}}, "three numbers: x (m), y (m), phi (rad)"),
+    ("an unknown controller", {"controller": {"type": "pid2"}}, "registered controllers are listed"),
+    ("an unknown path", {"trajectory": {"path": "circel"}}, "named paths are listed; or give control_points"),
+]
+
+#: Errors raised at run time rather than by the loader: (what, message shape, what to do).
+RUNTIME_ERRORS = [
+    ("a degenerate path", "trajectory.control_points: the path has zero length (all points coincide)",
+     "move the points apart; a cusp (zero speed inside the curve) is refused the same way, with its location"),
+    ("a path needing too many steps", "trajectory: would need 1e+09 control steps (limit 2000000)",
+     "raise dt or max_speed, or shorten the path"),
+    ("a diverging network", "network diverged at step 12 (t = 1.20 s): a weight is non-finite or beyond "
+     "network.weight_bound = 1000; ...", "lower network.learning_rate or the gains, or set network.guard = \"fallback\""),
+    ("a non-finite measured pose", "step 40: measured pose (nan, 0.1, 0.0) is not finite; no command sent",
+     "the sensor (or a plant) produced NaN; nothing reached the wheels"),
+    ("an output folder in use", "--out: runs/paper already holds files; choose another folder or pass --overwrite",
+     "results are never overwritten silently"),
+]
+
+
+def error_examples() -> list[tuple[str, str, str]]:
+    """(what, the validator's actual one-line message, meaning) for every ERROR_EXAMPLES entry."""
+    rows = []
+    for what, data, meaning in ERROR_EXAMPLES:
+        try:
+            config_from_dict(data)
+        except ConfigError as exc:
+            rows.append((what, str(exc), meaning))
+        else:  # pragma: no cover - a broken example is a bug caught by the docs test
+            raise AssertionError(f"ERROR_EXAMPLES entry {what!r} was accepted")
+    return rows
+
+
+def errors_markdown() -> str:
+    """README's error table: loader messages produced live by the validator, then run-time errors."""
+    lines = ["Every one of these exits with status 2 from the CLI (one line on stderr) and raises "
+             "`mecanum.ConfigError` (a `ValueError`) or the named error from the API. Internal errors "
+             "exit with 1.", "", "| input | message | meaning |", "|---|---|---|"]
+    for what, msg, meaning in error_examples():
+        lines.append(f"| {what} | `{msg}` | {meaning} |")
+    for what, msg, meaning in RUNTIME_ERRORS:
+        lines.append(f"| {what} | `{msg}` | {meaning} |")
+    return "\n".join(lines) + "\n"

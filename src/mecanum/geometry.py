@@ -31,7 +31,7 @@ _TWO_PI = 2.0 * math.pi
 
 
 def wrap_angle(angle):
-    """Wrap angles (rad, any shape) to the half-open interval (-pi, pi]."""
+    """Wrap ``angle`` (rad, float or array of any shape) to the half-open interval (-pi, pi]."""
     a = np.asarray(angle, dtype=float)
     w = np.mod(a + np.pi, _TWO_PI) - np.pi  # in [-pi, pi)
     w = np.where(w <= -np.pi, w + _TWO_PI, w)
@@ -87,7 +87,7 @@ def robot_to_world(vec, phi):
 
 
 def integrate_twist(pose, twist, dt, method: str = "exact"):
-    """Advance poses ``(..., 3)`` by a body twist ``(..., 3)`` held constant for dt seconds.
+    """Advance poses ``pose`` ``(..., 3)`` by a body twist ``(..., 3)`` held constant for dt seconds.
 
     ``method="exact"`` uses the SE(2) exponential map (the robot moves on a circle arc,
     or a straight line when omega = 0; series expansion near omega = 0 keeps it smooth);
@@ -139,7 +139,8 @@ def integrate_twist_scalar(x: float, y: float, phi: float, vx: float, vy: float,
 
 
 def tracking_error(desired, actual):
-    """World-frame error e = q_d - q (eq. 3), poses ``(..., 3)``; heading error wrapped to (-pi, pi]."""
+    """World-frame error e = q_d - q (eq. 3) of ``desired`` and ``actual`` poses ``(..., 3)``;
+    heading error wrapped to (-pi, pi]."""
     d = np.asarray(desired, dtype=float)
     a = np.asarray(actual, dtype=float)
     e = d - a
@@ -148,6 +149,7 @@ def tracking_error(desired, actual):
 
 
 def robot_frame_error(desired, actual):
-    """Robot-frame error e_R = Q(phi)^T (q_d - q) (eq. 4), with phi the actual heading."""
+    """Robot-frame error e_R = Q(phi)^T (q_d - q) (eq. 4) of ``desired`` and ``actual`` poses
+    ``(..., 3)``, with phi the actual heading."""
     a = np.asarray(actual, dtype=float)
     return world_to_robot(tracking_error(desired, a), a[..., 2])

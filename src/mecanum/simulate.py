@@ -42,6 +42,9 @@ class Result:
     ``columns`` is the ordered list of names; ``result["ex"]`` is an array of length N (one
     per control step). ``final_pose`` is the true pose after the last step; ``info`` holds
     run facts (guard events, controller name, step compute times in ns when measured).
+
+    Built by the simulator from ``columns`` (names), ``data`` (an (N, len(columns)) float
+    array), ``final_pose``, the control period ``dt`` (s) and ``info``.
     """
 
     def __init__(self, columns, data: np.ndarray, final_pose, dt: float, info: dict | None = None):
@@ -194,7 +197,12 @@ class Simulation:
 
 def simulate(trajectory, controller, plant=None, robot=None, initial_pose=None, noise=None, seed: int = 0,
              time_controller: bool = False) -> Result:
-    """Run one closed loop and return its :class:`Result` (defaults: paper robot, kinematic plant)."""
+    """Run one closed loop and return its :class:`Result`.
+
+    ``trajectory`` and ``controller`` as for :class:`Simulation`; ``plant`` defaults to the
+    kinematic plant of ``robot`` (default: the paper's robot); ``initial_pose``, ``noise`` and
+    ``time_controller`` as for :class:`Simulation`; ``seed`` seeds the run's random generator.
+    """
     from .plants.kinematic import KinematicPlant
     from .robot import Robot
 

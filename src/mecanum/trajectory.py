@@ -219,7 +219,11 @@ def sample_arc_length(curve, max_speed: float = 0.3, dt: float = 0.1, max_accel:
 
 def make_trajectory(curve, profile: str = "paper", max_speed: float = 0.3, dt: float = 0.1,
                     max_accel: float = 0.3) -> Trajectory:
-    """Sample ``curve`` with the named profile (``paper`` or ``arc_length``); see the module doc."""
+    """Sample ``curve`` with the named ``profile`` (``paper`` or ``arc_length``); see the module doc.
+
+    ``max_speed`` is V_max (m/s), ``dt`` the control period (s), ``max_accel`` the ramp
+    acceleration of ``arc_length`` (m/s^2). Returns a :class:`Trajectory`.
+    """
     if profile == "paper":
         return sample_paper(curve, max_speed=max_speed, dt=dt)
     if profile == "arc_length":

@@ -23,7 +23,7 @@ __all__ = ["ConstantGains", "ErrorGains", "SpeedGains", "ReferenceController", "
 
 @dataclass(frozen=True)
 class ConstantGains:
-    """K_i = a_i (1/s)."""
+    """K_i = a_i: constant gains ``a`` = (a_1, a_2, a_3) in 1/s."""
 
     a: tuple[float, float, float] = (3.0, 3.0, 3.0)
 
@@ -34,7 +34,10 @@ class ConstantGains:
 
 @dataclass(frozen=True)
 class ErrorGains:
-    """K_i = a_i + b_i |e_i|: stiffer the further the robot is off the path."""
+    """K_i = a_i + b_i |e_i|: stiffer the further the robot is off the path.
+
+    ``a``: base gains (1/s); ``b``: slopes per unit error (1/(s m), 1/(s m), 1/(s rad)).
+    """
 
     a: tuple[float, float, float] = (3.0, 3.0, 3.0)
     b: tuple[float, float, float] = (20.0, 20.0, 20.0)
@@ -47,7 +50,11 @@ class ErrorGains:
 
 @dataclass(frozen=True)
 class SpeedGains:
-    """K_i = a_i + c_v V_d + c_w |Omega_d|: stiffer when the path asks for more motion."""
+    """K_i = a_i + c_v V_d + c_w |Omega_d|: stiffer when the path asks for more motion.
+
+    ``a``: base gains (1/s); ``c_v``: added gain per m/s of V_d (1/m); ``c_w``: per rad/s of
+    |Omega_d| (1/rad).
+    """
 
     a: tuple[float, float, float] = (3.0, 3.0, 3.0)
     c_v: float = 5.0
@@ -81,7 +88,11 @@ def tracking_errors(pose, ref):
 
 
 class ReferenceController:
-    """The reference law alone driving the robot; also the supervisor of the neural controller."""
+    """The reference law alone driving the robot; also the supervisor of the neural controller.
+
+    ``schedule``: a callable (t, e_x, e_y, e_phi, V_d, Omega_d) -> (K1, K2, K3) in 1/s, such as
+    :class:`ConstantGains`, :class:`ErrorGains` (the default) or :class:`SpeedGains`.
+    """
 
     name = "reference"
     log_columns = ("ur1", "ur2", "ur3")
