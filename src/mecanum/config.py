@@ -217,7 +217,7 @@ class Config:
 
     Parameters
     ----------
-    robot, trajectory, controller, network, simulation :
+    robot, trajectory, controller, network, simulation, physics :
         The section objects (RobotConfig, ...), each defaulting to the paper's values.
     """
 

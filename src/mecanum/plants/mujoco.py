@@ -106,6 +106,7 @@ class MujocoPlant:
         self.sim_time = 0.0
         self._next_push = 0
         self._phys_t = 0.0
+        self._warnings: list[str] = []
         self._log = (0.0,) * len(LOG_COLUMNS)
 
     # --- protocol -------------------------------------------------------------------------
@@ -114,13 +115,19 @@ class MujocoPlant:
         mj, m, d = self.mujoco, self.model, self.data
         x, y, phi = (float(v) for v in pose)
         mj.mj_resetData(m, d)
+        self._warnings.clear()
         qa = self._root_q
         d.qpos[qa:qa + 3] = (x, y, self.robot.wheel_radius)
         d.qpos[qa + 3:qa + 7] = (math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2))
         d.ctrl[:] = 0.0
         n_settle = int(round(self.settle / m.opt.timestep))
         if n_settle:
-            mj.mj_step(m, d, nstep=n_settle)
+            prev = mj.get_mju_user_warning()
+            mj.set_mju_user_warning(self._warnings.append)
+            try:
+                mj.mj_step(m, d, nstep=n_settle)
+            finally:
+                mj.set_mju_user_warning(prev)
             self._phys_t = n_settle * m.opt.timestep
             self._check("reset (settling)")
             d.qpos[qa:qa + 2] = (x, y)     # undo any creep while settling
@@ -145,19 +152,12 @@ class MujocoPlant:
         for i, w in zip(self._act, wheels):
             d.ctrl[i] = w
         t0 = time.perf_counter()
-        left = n
-        while self._next_push < len(self.pushes) and self.pushes[self._next_push][0] <= self.t + 1e-9:
-            _, jx, jy = self.pushes[self._next_push]
-            self._next_push += 1
-            n_push = min(left, max(1, int(round(self.push_duration / m.opt.timestep))))
-            dur = n_push * m.opt.timestep
-            c, s = math.cos(self.pose[2]), math.sin(self.pose[2])
-            d.xfrc_applied[self._chassis, 0:3] = ((c * jx - s * jy) / dur, (s * jx + c * jy) / dur, 0.0)
-            mj.mj_step(m, d, nstep=n_push)
-            d.xfrc_applied[self._chassis, :] = 0.0
-            left -= n_push
-        if left > 0:
-            mj.mj_step(m, d, nstep=left)
+        prev = mj.get_mju_user_warning()
+        mj.set_mju_user_warning(self._warnings.append)    # keep MuJoCo's text; no MUJOCO_LOG.TXT
+        try:
+            self._advance(n, dt)
+        finally:
+            mj.set_mju_user_warning(prev)
         self.wall_time += time.perf_counter() - t0
         self.sim_time += n * m.opt.timestep
         self._phys_t += n * m.opt.timestep
@@ -172,6 +172,23 @@ class MujocoPlant:
         self.pose = (float(q[qa]), float(q[qa + 1]), self._phi_cont)
         self._log = self._measure_log()
         return self.pose
+
+    def _advance(self, n: int, dt: float) -> None:
+        """n physics sub-steps, with any push that is due spread over its first sub-steps."""
+        mj, m, d = self.mujoco, self.model, self.data
+        left = n
+        while self._next_push < len(self.pushes) and self.pushes[self._next_push][0] <= self.t + 1e-9:
+            _, jx, jy = self.pushes[self._next_push]
+            self._next_push += 1
+            n_push = min(left, max(1, int(round(self.push_duration / m.opt.timestep))))
+            dur = n_push * m.opt.timestep
+            c, s = math.cos(self.pose[2]), math.sin(self.pose[2])
+            d.xfrc_applied[self._chassis, 0:3] = ((c * jx - s * jy) / dur, (s * jx + c * jy) / dur, 0.0)
+            mj.mj_step(m, d, nstep=n_push)
+            d.xfrc_applied[self._chassis, :] = 0.0
+            left -= n_push
+        if left > 0:
+            mj.mj_step(m, d, nstep=left)
 
     def log_values(self):
         return self._log
@@ -201,6 +218,8 @@ class MujocoPlant:
         reset = abs(d.time - self._phys_t) > 0.5 * self.model.opt.timestep
         if bad or not finite or reset:
             why = ", ".join(bad) if bad else ("non-finite state" if not finite else "MuJoCo reset its state")
+            if self._warnings:
+                why += ": " + self._warnings[0].strip().split("\n")[-1]
             raise PlantError(f"{where}: MuJoCo physics diverged ({why}); try a smaller physics.actuator_gain, "
                              "a smaller physics.timestep or a larger physics.armature")
         # the chassis' z axis must stay up and the robot on the floor
