@@ -222,3 +222,13 @@ def test_render_mp4(tmp_path):
     out = _render_or_skip(poses, tmp_path / "run.mp4", camera="top")
     data = out.read_bytes()
     assert len(data) > 500 and data[4:8] == b"ftyp"
+
+
+@pytest.mark.parametrize("tw", [(0.3, 0.0, 0.0), (0.1, -0.2, 0.7), (0.0, 0.0, -2.0), (0.2, 0.1, 1e-8)])
+def test_mean_twist_inverts_the_se2_exponential(tw):
+    from mecanum.geometry import integrate_twist_scalar
+    from mecanum.plants.mujoco import _mean_twist
+
+    start = (0.4, -1.0, 2.5)
+    end = integrate_twist_scalar(*start, *tw, 0.1, True)
+    assert _mean_twist(start, end, 0.1) == pytest.approx(tw, abs=1e-9)

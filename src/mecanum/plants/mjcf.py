@@ -262,7 +262,9 @@ def build_mjcf(robot: Robot, params: PhysicsParams | None = None) -> str:
             # omni wheel turned 45 deg: capsule axis u = z x a (free direction), drive along a
             a = np.array([1.0, w.s, 0.0]) / math.sqrt(2.0)
             u = np.array([-a[1], a[0], 0.0])
-            half = 0.25 * r
+            # a nearly point-like capsule: its axis fixes the contact frame; a longer one puts two
+            # contacts across the wheel that fight under rotation (3 solver iterations instead of 1)
+            half = 1e-3 * r
             add(f'        <joint name="wheel_{w.short}" type="hinge" axis="{_f(u)}" armature="{2.0 * p.armature:.9g}" '
                 'damping="0"/>')
             add(f'        <geom name="tyre_{w.short}" type="capsule" size="{r:.9g} {half:.9g}" zaxis="{_f(u)}" '

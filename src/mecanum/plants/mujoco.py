@@ -9,7 +9,8 @@ Each control step holds the commanded wheel speeds as velocity-servo set points 
 seconds of physics (``dt / physics.timestep`` sub-steps); the pose (x, y, yaw) is read from
 the chassis body. The step loop counts steps (MuJoCo resets its clock to 0 when it
 diverges) and checks MuJoCo's warnings and the state after every control step: a divergence
-raises :class:`~mecanum.plants.base.PlantError` naming the control step.
+raises :class:`~mecanum.plants.base.PlantError` naming the control step
+(docs/decisions.md#physics-divergence). Log columns: docs/decisions.md#physics-log.
 """
 
 from __future__ import annotations
@@ -49,6 +50,21 @@ def params_from_config(pc) -> PhysicsParams:
         contact_timeconst=pc.contact_timeconst)
 
 
+def _mean_twist(start, end, h: float) -> tuple[float, float, float]:
+    """The constant body twist (v_x, v_y, omega) that carries pose ``start`` to ``end`` in h seconds (SE(2) log)."""
+    x0, y0, p0 = start
+    c, s = math.cos(p0), math.sin(p0)
+    dx, dy = end[0] - x0, end[1] - y0
+    bx, by = c * dx + s * dy, -s * dx + c * dy
+    th = end[2] - p0
+    if abs(th) < 1e-6:
+        a, b = 1.0 - th * th / 6.0, 0.5 * th
+    else:
+        a, b = math.sin(th) / th, (1.0 - math.cos(th)) / th
+    det = a * a + b * b                  # V = [[a, -b], [b, a]]; V^-1 = [[a, b], [-b, a]] / det
+    return ((a * bx + b * by) / det / h, (-b * bx + a * by) / det / h, th / h)
+
+
 def _yaw(q0, q1, q2, q3) -> float:
     return math.atan2(2.0 * (q0 * q3 + q1 * q2), 1.0 - 2.0 * (q2 * q2 + q3 * q3))
 
@@ -71,9 +87,9 @@ class MujocoPlant:
         Seconds of physics with the wheels held still at each reset, so the robot rests on
         its contacts before the run starts (the clock is then set back to 0).
 
-    Log columns (values at the start of each control step): achieved wheel speeds (rad/s),
-    wheel torques (N m), and the slip twist: measured chassis body twist minus J+ of the
-    achieved wheel speeds (m/s, m/s, rad/s); zero for an ideal mecanum wheel.
+    Log columns, each a mean over the previous control step (zeros in the first row):
+    achieved wheel speeds (rad/s), servo torques (N m), and the slip twist: the chassis' mean
+    body twist minus J+ of the achieved wheel speeds (m/s, m/s, rad/s), zero for ideal wheels.
     """
 
     log_columns = LOG_COLUMNS
@@ -97,6 +113,9 @@ class MujocoPlant:
         self._root_v = m.jnt_dofadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, "root")]
         self._chassis = mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, "chassis")
         self._act = [mj.mj_name2id(m, mj.mjtObj.mjOBJ_ACTUATOR, f"motor_{w.short}") for w in wheel_layout(self.robot)]
+        self._wq = [m.jnt_qposadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, f"wheel_{w.short}")]
+                    for w in wheel_layout(self.robot)]
+        self._gear = [float(m.actuator_gear[i, 0]) for i in self._act]
         self._warn = [int(mj.mjtWarning.mjWARN_BADQACC), int(mj.mjtWarning.mjWARN_BADQVEL),
                       int(mj.mjtWarning.mjWARN_BADQPOS)]
         self.k = 0
@@ -142,7 +161,7 @@ class MujocoPlant:
         self._next_push = 0
         self.pose = (x, y, phi)
         self._phi_cont = phi
-        self._log = self._measure_log()
+        self._log = (0.0,) * len(LOG_COLUMNS)
         return self.pose
 
     def step(self, wheels, dt):
@@ -151,6 +170,8 @@ class MujocoPlant:
         n = self._substeps(dt)
         for i, w in zip(self._act, wheels):
             d.ctrl[i] = w
+        q_start = [float(d.qpos[a]) for a in self._wq]
+        pose_start = self.pose
         t0 = time.perf_counter()
         prev = mj.get_mju_user_warning()
         mj.set_mju_user_warning(self._warnings.append)    # keep MuJoCo's text; no MUJOCO_LOG.TXT
@@ -170,7 +191,7 @@ class MujocoPlant:
         # keep yaw continuous like the kinematic plant (no jump at +-pi)
         self._phi_cont += math.remainder(phi - self._phi_cont, 2.0 * math.pi)
         self.pose = (float(q[qa]), float(q[qa + 1]), self._phi_cont)
-        self._log = self._measure_log()
+        self._log = self._step_log(q_start, pose_start, wheels, n * m.opt.timestep)
         return self.pose
 
     def _advance(self, n: int, dt: float) -> None:
@@ -230,16 +251,20 @@ class MujocoPlant:
             raise PlantError(f"{where}: the simulated robot tipped over or left the floor (z = {z:.3f} m, "
                              f"tilt = {math.degrees(math.acos(max(-1.0, min(1.0, up)))):.0f} deg)")
 
-    def _measure_log(self):
+    def _step_log(self, q_start, pose_start, wheels, h: float):
+        """Means over the step just taken: wheel speeds, servo torques, slip twist.
+
+        Mean wheel speed = gear x (change of joint angle) / h; mean torque = kv (command -
+        mean speed), clipped to the torque limit (exact while the servo does not saturate);
+        slip = the constant body twist that moves the chassis from its start pose to its end
+        pose in h, minus J+ of the mean wheel speeds.
+        """
         d = self.data
-        w = tuple(float(d.actuator_velocity[i]) for i in self._act)
-        tau = tuple(float(d.actuator_force[i]) for i in self._act)
-        va = self._root_v
-        vxw, vyw = d.qvel[va], d.qvel[va + 1]
-        om = float(d.qvel[va + 5])
-        phi = self.pose[2]
-        c, s = math.cos(phi), math.sin(phi)
-        vx, vy = c * vxw + s * vyw, -s * vxw + c * vyw
+        p = self.params
+        w = tuple(g * (float(d.qpos[a]) - q0) / h for g, a, q0 in zip(self._gear, self._wq, q_start))
+        lim = p.torque_limit
+        tau = tuple(max(-lim, min(lim, p.actuator_gain * (float(c) - wi))) for c, wi in zip(wheels, w))
+        vx, vy, om = _mean_twist(pose_start, self.pose, h)
         kx, ky, kom = self.robot.body_twist_scalar(*w)
         return (*w, *tau, vx - kx, vy - ky, om - kom)
 

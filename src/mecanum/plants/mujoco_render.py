@@ -4,7 +4,7 @@
 the model's chassis at each logged pose and its wheels at the angles integrated from the
 logged wheel speeds, and renders a ``chase`` or ``top``-down camera to ``.mp4`` or ``.gif``.
 Rendering replays the log, so it works for runs of any plant (kinematic or physics) and
-never changes a result.
+never changes a result (docs/decisions.md#physics-video).
 
 Needs an offscreen OpenGL: EGL or OSMesa (Debian: ``libegl1 libegl-mesa0 libgl1-mesa-dri``
 or ``libosmesa6``) and ``pyopengl``; ``MUJOCO_GL=egl|osmesa`` picks one, else EGL is tried
