@@ -146,8 +146,11 @@ class NetworkConfig:
     guard: str = spec("stop", "str", "-",
                       "On a non-finite or out-of-bound weight or output: `stop` the run with an error, or "
                       "`fallback` to the reference controller and log it.", choices=("stop", "fallback"))
-    weight_bound: float = spec(1e3, "float", "-", "Divergence guard: largest allowed |weight|, |bias| or |output|.",
+    weight_bound: float = spec(1e3, "float", "-", "Divergence guard: largest allowed |weight| or |bias|.",
                                lo=0, hi=1e12, lo_open=True)
+    output_bound: float = spec(10.0, "float", "m/s, m/s, rad/s",
+                               "Divergence guard: largest allowed |u_n| component (a correction beyond it is "
+                               "no command for a robot).", lo=0, hi=1e6, lo_open=True)
     weights_file: str | None = spec(None, "str", "-",
                                     "Start from the last row of this weights.csv (from `mecanum train` or a run).",
                                     optional=True)
@@ -404,8 +407,8 @@ RUNTIME_ERRORS = [
      "move the points apart; a cusp (zero speed inside the curve) is refused the same way, with its location"),
     ("a path needing too many steps", "trajectory: would need 1e+09 control steps (limit 2000000)",
      "raise dt or max_speed, or shorten the path"),
-    ("a diverging network", "network diverged at step 12 (t = 1.20 s): a weight is non-finite or beyond "
-     "network.weight_bound = 1000; ...", "lower network.learning_rate or the gains, or set network.guard = \"fallback\""),
+    ("a diverging network", "network diverged at step 12 (t = 1.20 s): its output u_n is non-finite or beyond "
+     "network.output_bound = 10; ...", "lower network.learning_rate or the gains, or set network.guard = \"fallback\""),
     ("a non-finite measured pose", "step 40: measured pose (nan, 0.1, 0.0) is not finite; no command sent",
      "the sensor (or a plant) produced NaN; nothing reached the wheels"),
     ("an output folder in use", "--out: runs/paper already holds files; choose another folder or pass --overwrite",

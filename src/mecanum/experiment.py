@@ -110,7 +110,7 @@ def pretrain(cfg: Config, trajectory=None):
     """
     from .training import collect_dataset, fit
 
-    data = collect_dataset(cfg, seed=cfg.simulation.seed)
+    data = collect_dataset(cfg, seed=cfg.simulation.seed)  # 8 offset runs + nominal, docs/decisions.md
     return fit(data, cfg.network.hidden, seed=cfg.simulation.seed)
 
 
@@ -134,7 +134,7 @@ def comparison(cfg: Config, trajectory=None, pretrained=None) -> list[tuple[str,
 
     def nn(params, lr):
         return NeuralController(n.hidden, lr, params, ReferenceController(make_schedule(cfg.controller)),
-                                n.input_frame, n.order, "fallback", n.weight_bound)
+                                n.input_frame, n.order, "fallback", n.weight_bound, n.output_bound)
 
     rows = [("nn: zero start, online learning", sim(nn(None, n.learning_rate or 1.0))),
             ("nn: zero start, frozen", sim(nn(None, 0.0)))]

@@ -57,14 +57,22 @@ def save_path_figure(traj, path) -> None:
     fig, ax = plt.subplots(figsize=(7, 6))
     ax.plot(traj.x, traj.y, "-", color="tab:orange", lw=2, label="desired path")
     cp = getattr(traj.curve, "control_points", None)
+    lo = np.array([traj.x.min(), traj.y.min()])
+    hi = np.array([traj.x.max(), traj.y.max()])
+    margin = 0.35 * max(hi - lo) + 0.1
     if cp is not None:
-        ax.plot(cp[:, 0], cp[:, 1], "o--", color="0.5", ms=5, lw=0.8, label="control points")
+        inside = np.all((cp >= lo - margin) & (cp <= hi + margin), axis=1)
+        label = "control points" + ("" if inside.all() else f" ({int((~inside).sum())} outside this view)")
+        ax.plot(cp[:, 0], cp[:, 1], "o--", color="0.5", ms=5, lw=0.8, label=label)
         for i, (x, y) in enumerate(cp, start=1):
-            ax.annotate(f"A{i}", (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
+            if inside[i - 1]:
+                ax.annotate(f"A{i}", (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
     rev = turning_reversals(traj)
     ax.plot(traj.x[rev], traj.y[rev], "kx", ms=8, label="turning reversals")
     for j, i in enumerate(rev, start=1):
         ax.annotate(str(j), (traj.x[i], traj.y[i]), textcoords="offset points", xytext=(-10, -12), fontsize=8)
+    ax.set_xlim(lo[0] - margin, hi[0] + margin)
+    ax.set_ylim(lo[1] - margin, hi[1] + margin)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal")

@@ -5,8 +5,9 @@ parameters "are trained to update over time". :func:`collect_dataset` runs the r
 controller on the configured paths from seeded initial offsets (so the inputs cover more
 than the near-zero errors of a nominal run) and records (network input, u_r) pairs;
 :func:`fit` trains the same 3-h-3 network on them by full-batch Levenberg-Marquardt
-(``scipy.optimize.least_squares(method="lm")`` with the analytic Jacobian), holding out a
-seeded fraction to report generalisation. docs/decisions.md#offline-training.
+(``scipy.optimize.least_squares(method="lm")`` with the analytic Jacobian) with a small ridge
+term that keeps the weights moderate, holding out a seeded fraction of the runs to report
+generalisation. docs/decisions.md#offline-training.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ class Dataset:
     run: np.ndarray
 
 
-def collect_dataset(cfg, paths=None, offsets: int = 4, offset_xy: float = 0.2, offset_phi: float = 0.26,
+def collect_dataset(cfg, paths=None, offsets: int = 8, offset_xy: float = 0.2, offset_phi: float = 0.26,
                     seed: int = 0) -> Dataset:
     """Run the reference controller and record (input, u_r) at every step.
 
@@ -107,13 +108,17 @@ class FitReport:
     heldout_samples: int
     iterations: int
     zero_model_rms: float
+    zero_model_heldout_rms: float
 
 
 def fit(data: Dataset, hidden: int = 3, heldout: float = 0.2, seed: int = 0, init_scale: float = 0.5,
-        max_evals: int = 2000) -> FitReport:
+        ridge: float = 1e-6, max_evals: int = 2000) -> FitReport:
     """Train by full-batch Levenberg-Marquardt; whole runs are held out (seeded), not single steps.
 
-    The start is seeded random (a zero start keeps the hidden neurons identical, NOTES item 9).
+    Minimises mean((u_n - u_r)^2) + ridge |params|^2. The start is seeded random N(0,
+    init_scale^2) (a zero start keeps the hidden neurons identical, NOTES item 9). ``heldout``
+    is the fraction of runs kept out of training for the error report; ``max_evals`` bounds
+    the solver's function evaluations.
     """
     if len(data.x) < 7 * hidden + 3:
         raise ConfigError(f"training: {len(data.x)} samples cannot fit {7 * hidden + 3} parameters")
@@ -127,15 +132,19 @@ def fit(data: Dataset, hidden: int = 3, heldout: float = 0.2, seed: int = 0, ini
     from scipy.optimize import least_squares
 
     p0 = init_scale * rng.standard_normal(7 * hidden + 3)
-    sol = least_squares(lambda p: (network_outputs(p, xt, hidden) - yt).ravel(), p0,
-                        jac=lambda p: _jacobian(p, xt, hidden), method="lm", max_nfev=max_evals)
+    norm = 1.0 / math.sqrt(yt.size)
+    root = math.sqrt(ridge) * np.eye(len(p0))
+    sol = least_squares(lambda p: np.concatenate([norm * (network_outputs(p, xt, hidden) - yt).ravel(), root @ p]),
+                        p0, jac=lambda p: np.vstack([norm * _jacobian(p, xt, hidden), root]), method="lm",
+                        max_nfev=max_evals)
     p = sol.x
 
     def rms(xx, yy):
         return float(np.sqrt(np.mean((network_outputs(p, xx, hidden) - yy) ** 2))) if len(xx) else math.nan
 
     return FitReport(p.tolist(), rms(xt, yt), rms(data.x[~mask], data.ur[~mask]), int(mask.sum()),
-                     int((~mask).sum()), int(sol.nfev), float(np.sqrt(np.mean(yt**2))))
+                     int((~mask).sum()), int(sol.nfev), float(np.sqrt(np.mean(yt**2))),
+                     float(np.sqrt(np.mean(data.ur[~mask] ** 2))) if (~mask).any() else math.nan)
 
 
 def write_weights(params, path, hidden: int = 3, step: int = 0) -> None:

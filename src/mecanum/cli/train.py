@@ -15,8 +15,8 @@ def add_parser(sub) -> None:
     add_out_option(p, "runs/train")
     p.add_argument("--paths", nargs="+", metavar="NAME", help="named paths to collect data on "
                                                                "(default: trajectory.path)")
-    p.add_argument("--offsets", type=int, default=4, metavar="N",
-                   help="runs from random initial offsets per path (default 4)")
+    p.add_argument("--offsets", type=int, default=8, metavar="N",
+                   help="runs from random initial offsets per path (default 8)")
     p.add_argument("--heldout", type=float, default=0.2, metavar="F",
                    help="fraction of runs held out for the error report (default 0.2)")
     p.set_defaults(func=run)
@@ -45,6 +45,7 @@ def run(args) -> int:
     with staged_output(out) as stage:
         write_weights(rep.params, stage / "weights.csv", cfg.network.hidden)
         summary = {"train_rms": rep.train_rms, "heldout_rms": rep.heldout_rms, "zero_model_rms": rep.zero_model_rms,
+                   "zero_model_heldout_rms": rep.zero_model_heldout_rms,
                    "train_samples": rep.train_samples, "heldout_samples": rep.heldout_samples,
                    "evaluations": rep.iterations, "paths": args.paths or [cfg.trajectory.path],
                    "offsets": args.offsets}
@@ -55,6 +56,6 @@ def run(args) -> int:
                                                        f"--heldout {args.heldout} --paths {' '.join(summary['paths'])}")
     print(f"{rep.train_samples} training / {rep.heldout_samples} held-out samples; RMS error of u "
           f"(m/s, m/s, rad/s pooled): train {rep.train_rms:.3e}, held-out {rep.heldout_rms:.3e} "
-          f"(a zero network: {rep.zero_model_rms:.3e})")
+          f"(a zero network: train {rep.zero_model_rms:.3e}, held-out {rep.zero_model_heldout_rms:.3e})")
     print(f"wrote {out}/: weights.csv training.json config.toml  (use: mecanum run --weights {out}/weights.csv)")
     return 0

@@ -76,13 +76,15 @@ class NeuralController:
     guard : {"stop", "fallback"}
         What the divergence guard does (module docstring).
     weight_bound : float
-        Largest allowed |parameter| and |output|.
+        Largest allowed |parameter|.
+    output_bound : float
+        Largest allowed |u_n| component (m/s, m/s, rad/s).
     """
 
     name = "nn"
 
     def __init__(self, hidden=3, learning_rate=1.0, params=None, supervisor=None, input_frame="robot",
-                 order="act-then-learn", guard="stop", weight_bound=1e3):
+                 order="act-then-learn", guard="stop", weight_bound=1e3, output_bound=10.0):
         self.hidden = hidden
         self.initial = list(params) if params is not None else [0.0] * (7 * hidden + 3)
         self.net = FastNetwork(hidden, self.initial, learning_rate)
@@ -91,6 +93,7 @@ class NeuralController:
         self.learn_first = order == "learn-then-act"
         self.fallback = guard == "fallback"
         self.bound = float(weight_bound)
+        self.out_bound = float(output_bound)
         self.log_columns = ("ur1", "ur2", "ur3", "un1", "un2", "un3", "cost", "guard", *param_names(hidden))
         self.guard_events: list[int] = []
         self._last: tuple = ()
@@ -102,9 +105,9 @@ class NeuralController:
         self.supervisor.reset(trajectory, robot)
 
     def _ok(self, u, p) -> bool:
-        b = self.bound
-        s = sum(p)
-        return (abs(u[0]) <= b and abs(u[1]) <= b and abs(u[2]) <= b and s == s
+        b, o = self.bound, self.out_bound
+        s = sum(p)  # NaN anywhere makes the sum NaN, and NaN != NaN
+        return (abs(u[0]) <= o and abs(u[1]) <= o and abs(u[2]) <= o and s == s
                 and max(p) <= b and min(p) >= -b)
 
     def command(self, k, t, pose, ref):
@@ -124,12 +127,14 @@ class NeuralController:
             un = net.forward(x0, x1, eph)
         guard = 0
         if not self._ok(un, net.params):
-            what = ("its output" if not all(abs(v) <= self.bound for v in un) else "a weight")
+            if not all(abs(v) <= self.out_bound for v in un):
+                what = f"its output u_n is non-finite or beyond network.output_bound = {self.out_bound:g}"
+            else:
+                what = f"a weight is non-finite or beyond network.weight_bound = {self.bound:g}"
             if not self.fallback:
                 raise DivergenceError(
-                    f"network diverged at step {k} (t = {t:.2f} s): {what} is non-finite or beyond "
-                    f"network.weight_bound = {self.bound:g}; lower network.learning_rate or the controller gains, "
-                    "or set network.guard = \"fallback\"")
+                    f"network diverged at step {k} (t = {t:.2f} s): {what}; lower network.learning_rate or the "
+                    "controller gains, or set network.guard = \"fallback\"")
             net.params = before
             self.guard_events.append(k)
             guard = 1
@@ -148,7 +153,7 @@ def _from_config(cfg):
     else:
         params = initial_params(n.hidden, n.init, n.init_scale, np.random.default_rng(n.seed))
     return NeuralController(n.hidden, n.learning_rate, params, ReferenceController(make_schedule(cfg.controller)),
-                            n.input_frame, n.order, n.guard, n.weight_bound)
+                            n.input_frame, n.order, n.guard, n.weight_bound, n.output_bound)
 
 
 register("nn", _from_config, "the paper's online-trained 3-h-3 network (eqs. 7-9)")
