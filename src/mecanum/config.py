@@ -118,7 +118,7 @@ class ControllerConfig:
                          choices=("constant", "error", "speed"))
     a: list = spec([3.0, 3.0, 3.0], "floats3", "1/s", "Base gains a_1, a_2, a_3 of K_1, K_2, K_3 (x, y, heading).",
                    lo=0, hi=1000, lo_open=True)
-    b: list = spec([20.0, 20.0, 20.0], "floats3", "1/(s m), 1/(s m), 1/(s rad)",
+    b: list = spec([5.0, 5.0, 5.0], "floats3", "1/(s m), 1/(s m), 1/(s rad)",
                    "Error slopes b_i of the `error` schedule: K_i = a_i + b_i |e_i|.", lo=0, hi=1e5)
     c_v: float = spec(5.0, "float", "1/m", "Speed coefficient of the `speed` schedule (gain per m/s of V_d).",
                       lo=0, hi=1e4)
@@ -169,6 +169,13 @@ class SimulationConfig:
                            "Kinematic pose integration: `exact` (SE(2) exponential) or `euler`.",
                            choices=("exact", "euler"))
     seed: int = spec(0, "int", "-", "Seed of every random perturbation in the run.", lo=0, hi=2**63 - 1)
+    on_bad_pose: str = spec("stop", "str", "-",
+                            "A non-finite or absurd measured pose: `stop` the run with an error naming the step, "
+                            "or `hold` (zero wheel speeds for that step, logged as pose_fault).",
+                            choices=("stop", "hold"))
+    max_pose_jump: float = spec(0.5, "float", "m",
+                                "A measured position farther than this from the previous good one counts as absurd.",
+                                lo=0, hi=1e6, lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -439,3 +446,18 @@ def errors_markdown() -> str:
     for what, msg, meaning in RUNTIME_ERRORS:
         lines.append(f"| {what} | `{msg}` | {meaning} |")
     return "\n".join(lines) + "\n"
+
+
+def check(path: str, value):
+    """Validate one API argument against the field table: ``check("trajectory.dt", 0.1)``.
+
+    Returns the normalised value; raises ConfigError naming ``path`` exactly as a
+    configuration file would. Public API functions use this so that the same rules hold
+    whether a value comes from TOML, the CLI or Python.
+    """
+    sec, _, name = path.partition(".")
+    cls = _sections().get(sec)
+    fields = {f.name: f for f in dataclasses.fields(cls)} if cls else {}
+    if name not in fields:
+        raise KeyError(f"no configuration field {path!r}")  # a programming error, not bad input
+    return validate_value(path, value, fields[name].metadata["spec"])

@@ -83,8 +83,9 @@ def run_config(cfg: Config, controller: str | None = None, trajectory=None, time
 
     robot = build_robot(cfg)
     traj = trajectory if trajectory is not None else build_trajectory(cfg)
-    sim = Simulation(traj, build_controller(cfg, controller), build_plant(cfg, robot), robot,
-                     cfg.simulation.initial_pose, time_controller=time_controller)
+    s = cfg.simulation
+    sim = Simulation(traj, build_controller(cfg, controller), build_plant(cfg, robot), robot, s.initial_pose,
+                     time_controller=time_controller, on_bad_pose=s.on_bad_pose, max_pose_jump=s.max_pose_jump)
     return sim.run(cfg.simulation.seed)
 
 

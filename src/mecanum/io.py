@@ -67,7 +67,11 @@ def staged_output(out):
     out = Path(out)
     stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
     try:
-        yield stage
+        try:
+            yield stage
+        except BaseException as exc:
+            exc.add_note(f"nothing was written to {out}")
+            raise
         for f in sorted(stage.iterdir()):
             os.replace(f, out / f.name)
     finally:

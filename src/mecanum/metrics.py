@@ -57,6 +57,7 @@ def tracking_metrics(result, robot=None) -> dict:
     w = np.column_stack([result[c] for c in ("w_fl", "w_fr", "w_rl", "w_rr")])
     m["control_effort_rad"] = float(np.abs(w).sum() * dt)
     m["max_abs_wheel_speed_radps"] = float(np.abs(w).max()) if len(w) else 0.0
+    m["pose_faults"] = int(result["pose_fault"].sum()) if "pose_fault" in result else 0
     if "un1" in result:
         du = np.column_stack([result[f"ur{i}"] - result[f"un{i}"] for i in (1, 2, 3)])
         m["max_abs_dvx_mps"] = float(np.abs(du[:, 0]).max())

@@ -29,7 +29,7 @@ from .plants.base import PlantError
 __all__ = ["Simulation", "Result", "simulate", "BASE_COLUMNS", "PoseError"]
 
 BASE_COLUMNS = ("t", "x", "y", "phi", "x_d", "y_d", "phi_d", "v_d", "omega_d", "ex", "ey", "ephi", "exr", "eyr",
-                "ephir", "vx_cmd", "vy_cmd", "omega_cmd", "w_fl", "w_fr", "w_rl", "w_rr")
+                "ephir", "vx_cmd", "vy_cmd", "omega_cmd", "w_fl", "w_fr", "w_rl", "w_rr", "pose_fault")
 
 
 class PoseError(RuntimeError):
@@ -107,10 +107,16 @@ class Simulation:
         Gaussian measurement noise (m, rad), drawn from the run's seeded generator.
     time_controller : bool
         Measure each ``command`` call with ``time.perf_counter_ns`` (``info["step_ns"]``).
+    on_bad_pose : {"stop", "hold"}
+        A non-finite measured pose, or one farther than ``max_pose_jump`` (m) from the
+        previous good one, is never turned into a command: ``stop`` raises PoseError naming
+        the step; ``hold`` sends zero wheel speeds for that step and logs ``pose_fault = 1``.
+    max_pose_jump : float
+        See ``on_bad_pose`` (m).
     """
 
     def __init__(self, trajectory, controller, plant, robot, initial_pose=None, noise=None,
-                 time_controller: bool = False):
+                 time_controller: bool = False, on_bad_pose: str = "stop", max_pose_jump: float = 0.5):
         self.trajectory = trajectory
         self.controller = controller
         self.plant = plant
@@ -118,6 +124,9 @@ class Simulation:
         self.initial_pose = None if initial_pose is None else tuple(float(v) for v in initial_pose)
         self.noise = noise
         self.time_controller = time_controller
+        self.hold_on_bad_pose = on_bad_pose == "hold"
+        self.max_jump2 = float(max_pose_jump) ** 2
+        self._good = None
         self._refs = trajectory.references()
         self.k = 0
         self.pose = (0.0, 0.0, 0.0)
@@ -130,6 +139,7 @@ class Simulation:
         start = self.initial_pose if self.initial_pose is not None else (r0[0], r0[1], r0[2])
         self.controller.reset(self.trajectory, self.robot)
         self.pose = tuple(self.plant.reset(start, self.rng))
+        self._good = None
         self.k = 0
         return self.pose
 
@@ -139,14 +149,25 @@ class Simulation:
         return self.k >= len(self._refs) - 1
 
     def _measure(self):
+        """The measured pose, or None when it is non-finite or absurd (and on_bad_pose is hold)."""
         x, y, phi = self.pose
         if self.noise is not None:
             sxy, sphi = self.noise
             n = self.rng.standard_normal(3)
             x, y, phi = x + sxy * n[0], y + sxy * n[1], wrap_angle_scalar(phi + sphi * n[2])
+        problem = None
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(phi)):
-            raise PoseError(f"step {self.k}: measured pose ({x}, {y}, {phi}) is not finite; no command sent")
-        return x, y, phi
+            problem = "is not finite"
+        elif self._good is not None and (x - self._good[0]) ** 2 + (y - self._good[1]) ** 2 > self.max_jump2:
+            problem = (f"jumped {math.hypot(x - self._good[0], y - self._good[1]):.3g} m from the previous "
+                       f"measurement (simulation.max_pose_jump = {math.sqrt(self.max_jump2):g} m)")
+        if problem is None:
+            self._good = (x, y)
+            return x, y, phi
+        if not self.hold_on_bad_pose:
+            raise PoseError(f"step {self.k}: measured pose ({x:.6g}, {y:.6g}, {phi:.6g}) {problem}; no command sent "
+                            "(set simulation.on_bad_pose = \"hold\" to stop the wheels and go on)")
+        return None
 
     def step(self):
         """One control step; returns (log row as a tuple, new true pose)."""
@@ -155,19 +176,27 @@ class Simulation:
         t = k * dt
         ref = self._refs[k]
         meas = self._measure()
-        if self.time_controller:
-            t0 = time.perf_counter_ns()
-            vx, vy, om = self.controller.command(k, t, meas, ref)
-            self._ns.append(time.perf_counter_ns() - t0)
+        if meas is None:  # hold: nothing computed from a bad pose reaches the wheels
+            vx = vy = om = 0.0
+            w = (0.0, 0.0, 0.0, 0.0)
+            fault = 1.0
+            ctl_vals = self.controller.log_values() or (0.0,) * len(self.controller.log_columns)
         else:
-            vx, vy, om = self.controller.command(k, t, meas, ref)
-        w = self.robot.wheel_speeds_scalar(vx, vy, om)
+            if self.time_controller:
+                t0 = time.perf_counter_ns()
+                vx, vy, om = self.controller.command(k, t, meas, ref)
+                self._ns.append(time.perf_counter_ns() - t0)
+            else:
+                vx, vy, om = self.controller.command(k, t, meas, ref)
+            w = self.robot.wheel_speeds_scalar(vx, vy, om)
+            fault = 0.0
+            ctl_vals = self.controller.log_values()
         x, y, phi = self.pose
         ex, ey = ref[0] - x, ref[1] - y
         eph = wrap_angle_scalar(ref[2] - phi)
         c, s = math.cos(phi), math.sin(phi)
         row = (t, x, y, phi, ref[0], ref[1], ref[2], ref[3], ref[4], ex, ey, eph, c * ex + s * ey, -s * ex + c * ey,
-               eph, vx, vy, om, *w, *self.controller.log_values(), *self.plant.log_values())
+               eph, vx, vy, om, *w, fault, *ctl_vals, *self.plant.log_values())
         self.pose = self.plant.step(w, dt)
         self.k = k + 1
         return row, self.pose
@@ -188,11 +217,13 @@ class Simulation:
             row, _pose = step()
             append(row)
         cols = BASE_COLUMNS + tuple(self.controller.log_columns) + tuple(getattr(self.plant, "log_columns", ()))
+        data = np.array(rows, dtype=float)
         info = {"controller": getattr(self.controller, "name", type(self.controller).__name__),
-                "guard_events": list(getattr(self.controller, "guard_events", []))}
+                "guard_events": list(getattr(self.controller, "guard_events", [])),
+                "pose_faults": np.flatnonzero(data[:, BASE_COLUMNS.index("pose_fault")]).tolist() if len(data) else []}
         if self.time_controller:
             info["step_ns"] = np.asarray(self._ns, dtype=np.int64)
-        return Result(cols, np.array(rows, dtype=float), self.pose, self.trajectory.dt, info)
+        return Result(cols, data, self.pose, self.trajectory.dt, info)
 
 
 def simulate(trajectory, controller, plant=None, robot=None, initial_pose=None, noise=None, seed: int = 0,

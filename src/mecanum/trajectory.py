@@ -224,6 +224,12 @@ def make_trajectory(curve, profile: str = "paper", max_speed: float = 0.3, dt: f
     ``max_speed`` is V_max (m/s), ``dt`` the control period (s), ``max_accel`` the ramp
     acceleration of ``arc_length`` (m/s^2). Returns a :class:`Trajectory`.
     """
+    from .config import check
+
+    max_speed = check("trajectory.max_speed", max_speed)
+    dt = check("trajectory.dt", dt)
+    max_accel = check("trajectory.max_accel", max_accel)
+    profile = check("trajectory.profile", profile)
     if profile == "paper":
         return sample_paper(curve, max_speed=max_speed, dt=dt)
     if profile == "arc_length":

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 __all__ = ["main", "COMMANDS"]
@@ -58,11 +59,26 @@ def main(argv=None) -> int:
     try:
         return int(args.func(args) or 0)
     except (ConfigError, DivergenceError, PoseError, PlantError) as exc:
-        print(f"mecanum: error: {exc}", file=sys.stderr)
+        print(f"mecanum: error: {_one_line(exc)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("mecanum: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        print(f"mecanum: interrupted{_notes(exc)}", file=sys.stderr)
         return 130
+    except Exception as exc:  # an internal error: one line, the traceback only on request
+        if os.environ.get("MECANUM_DEBUG"):
+            raise
+        print(f"mecanum: internal error: {exc.__class__.__name__}: {_one_line(exc)} "
+              "(set MECANUM_DEBUG=1 for the traceback)", file=sys.stderr)
+        return 1
+
+
+def _notes(exc) -> str:
+    notes = getattr(exc, "__notes__", None)
+    return f" ({'; '.join(notes)})" if notes else ""
+
+
+def _one_line(exc) -> str:
+    return " ".join(str(exc).split()) + _notes(exc)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config import ConfigError
 from .base import DivergenceError, register
 from .network import FastNetwork, initial_params, param_names
 from .reference import ReferenceController, make_schedule, tracking_errors
@@ -30,8 +31,6 @@ __all__ = ["NeuralController", "read_weights_csv"]
 
 def read_weights_csv(path, hidden: int = 3) -> list[float]:
     """The last row's parameters of a ``weights.csv`` (columns step, W1_.., b1_.., W2_.., b2_..)."""
-    from ..config import ConfigError
-
     p = Path(path)
     names = param_names(hidden)
     try:
@@ -85,6 +84,20 @@ class NeuralController:
 
     def __init__(self, hidden=3, learning_rate=1.0, params=None, supervisor=None, input_frame="robot",
                  order="act-then-learn", guard="stop", weight_bound=1e3, output_bound=10.0):
+        from ..config import check
+
+        hidden = check("network.hidden", hidden)
+        learning_rate = check("network.learning_rate", learning_rate)
+        check("network.input_frame", input_frame)
+        check("network.order", order)
+        check("network.guard", guard)
+        weight_bound = check("network.weight_bound", weight_bound)
+        output_bound = check("network.output_bound", output_bound)
+        if params is not None:
+            params = [float(v) for v in params]
+            if len(params) != 7 * hidden + 3 or not all(math.isfinite(v) for v in params):
+                raise ConfigError(f"network: initial parameters must be {7 * hidden + 3} finite numbers "
+                                  f"for hidden = {hidden}")
         self.hidden = hidden
         self.initial = list(params) if params is not None else [0.0] * (7 * hidden + 3)
         self.net = FastNetwork(hidden, self.initial, learning_rate)

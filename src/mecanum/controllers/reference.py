@@ -40,7 +40,7 @@ class ErrorGains:
     """
 
     a: tuple[float, float, float] = (3.0, 3.0, 3.0)
-    b: tuple[float, float, float] = (20.0, 20.0, 20.0)
+    b: tuple[float, float, float] = (5.0, 5.0, 5.0)
 
     def __call__(self, t, ex, ey, eph, vd, omd):
         """Gains (K1, K2, K3) in 1/s."""
