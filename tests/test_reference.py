@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from mecanum import ConstantGains, ErrorGains, ReferenceController, Robot, SpeedGains, make_trajectory, simulate
+from mecanum import ConstantGains, ErrorGains, NeuralController, ReferenceController, Robot, SpeedGains, make_trajectory, simulate
 from mecanum.paths import get
 
 e_st = st.tuples(st.floats(-0.5, 0.5), st.floats(-0.5, 0.5), st.floats(-1.5, 1.5), st.floats(0, 0.5),
@@ -34,11 +34,13 @@ def test_correction_definition():
     assert np.allclose(ur, (0.25 - vx, -vy, 0.5 - om))
 
 
+@pytest.mark.parametrize("ctl", [ReferenceController, NeuralController])
 @pytest.mark.parametrize("path", ["circle", "default"])
-def test_converges_from_offset(path):
+def test_converges_from_offset(path, ctl):
+    """From 0.2 m, -0.15 m, 15 deg off, the closed loop (reference law, or the network it teaches) converges."""
     traj = make_trajectory(get(path), "paper")
     start = (traj.x[0] + 0.2, traj.y[0] - 0.15, traj.phi[0] + math.radians(15))
-    res = simulate(traj, ReferenceController(), robot=Robot(), initial_pose=start)
+    res = simulate(traj, ctl(), robot=Robot(), initial_pose=start)
     pos = np.hypot(res["ex"], res["ey"])
     assert pos[0] > 0.2
     tail = slice(len(pos) // 2, None)

@@ -217,64 +217,65 @@ def save_run_figures(res, traj, out, robot=None) -> list[str]:
     return names
 
 
-def save_animation(res, traj, path, robot=None, frames: int = 120, fps: int = 15, length: float = 0.38,
+def save_animation(res, traj, path, robot=None, frames: int = 100, fps: int = 12, length: float = 0.38,
                    width: float = 0.26) -> None:
     """An animated GIF of the robot's footprint and four wheels following the path.
 
-    ``frames`` evenly spaced steps are drawn (Pillow writer, no extra dependency); the
-    body is ``length`` x ``width`` metres (the paper's 380 x 260 mm).
+    ``frames`` evenly spaced steps are drawn at ``fps`` frames per second; the body is
+    ``length`` x ``width`` metres (the paper's 380 x 260 mm) and the wheels come from
+    ``robot``. The static background is drawn once and each frame only redraws the robot
+    (blitting), then Pillow (matplotlib's own dependency) writes the GIF atomically.
     """
-    from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.patches import Polygon
+    from PIL import Image
 
+    from .io import atomic_writer
     from .robot import Robot
 
     plt = _plt()
     robot = robot or Robot()
-    fig, ax = plt.subplots(figsize=(6, 5.5))
+    fig, ax = plt.subplots(figsize=(5, 4.6), dpi=80)
     ax.plot(traj.x, traj.y, color="tab:orange", lw=1.5, label="desired")
-    trail, = ax.plot([], [], color="tab:blue", lw=1, label="robot")
     pad = 0.4
     ax.set_xlim(min(traj.x.min(), res["x"].min()) - pad, max(traj.x.max(), res["x"].max()) + pad)
     ax.set_ylim(min(traj.y.min(), res["y"].min()) - pad, max(traj.y.max(), res["y"].max()) + pad)
     ax.set_aspect("equal")
     ax.grid(alpha=0.3)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    trail, = ax.plot([], [], color="tab:blue", lw=1, label="robot", animated=True)
     ax.legend(loc="upper right", fontsize=7)
-    body = Polygon(np.zeros((4, 2)), closed=True, fc="tab:blue", alpha=0.35, ec="k")
-    ax.add_patch(body)
-    wl, wr = robot.wheelbase / 2, robot.track / 2
-    rw = robot.wheel_radius
-    wheels = [Polygon(np.zeros((4, 2)), closed=True, fc="k") for _ in range(4)]
-    for w in wheels:
-        ax.add_patch(w)
-    title = ax.set_title("")
-    idx = np.linspace(0, len(res) - 1, min(frames, len(res))).astype(int)
+    body = Polygon(np.zeros((4, 2)), closed=True, fc="tab:blue", alpha=0.5, ec="k", animated=True)
+    wheels = [Polygon(np.zeros((4, 2)), closed=True, fc="k", animated=True) for _ in range(4)]
+    stamp = ax.text(0.02, 0.96, "", transform=ax.transAxes, fontsize=8, va="top", animated=True)
+    for p in (body, *wheels):
+        ax.add_patch(p)
+    wl, wr, rw = robot.wheelbase / 2, robot.track / 2, robot.wheel_radius
+    idx = np.linspace(0, len(res) - 1, max(1, min(frames, len(res)))).astype(int)
 
     def rect(cx, cy, phi, hl, hw):
         c, s = math.cos(phi), math.sin(phi)
         pts = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]])
         return pts @ np.array([[c, s], [-s, c]]) + [cx, cy]
 
-    def draw(i):
-        k = idx[i]
-        x, y, phi = res["x"][k], res["y"][k], res["phi"][k]
-        body.set_xy(rect(x, y, phi, length / 2, width / 2))
+    fig.canvas.draw()
+    background = fig.canvas.copy_from_bbox(fig.bbox)
+    images = []
+    xs, ys, ph, ts = res["x"], res["y"], res["phi"], res["t"]
+    for k in idx:
+        fig.canvas.restore_region(background)
+        x, y, phi = xs[k], ys[k], ph[k]
         c, s = math.cos(phi), math.sin(phi)
+        body.set_xy(rect(x, y, phi, length / 2, width / 2))
         for w, (px, py) in zip(wheels, ((wl, wr), (wl, -wr), (-wl, wr), (-wl, -wr))):
             w.set_xy(rect(x + c * px - s * py, y + s * px + c * py, phi, rw, 0.02))
-        trail.set_data(res["x"][: k + 1], res["y"][: k + 1])
-        title.set_text(f"t = {res['t'][k]:.1f} s")
-        return [body, trail, title, *wheels]
-
-    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
-    from pathlib import Path
-
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.gif")
-    try:
-        anim.save(str(tmp), writer=PillowWriter(fps=fps))
-        tmp.replace(path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-        plt.close(fig)
+        trail.set_data(xs[: k + 1], ys[: k + 1])
+        stamp.set_text(f"t = {ts[k]:.1f} s")
+        for a in (trail, body, *wheels, stamp):
+            ax.draw_artist(a)
+        fig.canvas.blit(fig.bbox)
+        rgba = np.asarray(fig.canvas.buffer_rgba())
+        images.append(Image.fromarray(rgba[..., :3].copy()).quantize(colors=64))
+    plt.close(fig)
+    with atomic_writer(path, "wb") as fh:
+        images[0].save(fh, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
