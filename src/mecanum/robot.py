@@ -118,7 +118,8 @@ class Robot:
         if self.max_wheel_speed is None:
             return w.copy()
         peak = np.max(np.abs(w), axis=-1, keepdims=True)
-        scale = np.where(peak > self.max_wheel_speed, self.max_wheel_speed / np.where(peak > 0, peak, 1.0), 1.0)
+        over = peak > self.max_wheel_speed
+        scale = np.divide(self.max_wheel_speed, peak, out=np.ones_like(peak), where=over)
         return w * scale
 
     # --- scalar twins for the single-robot hot loop -------------------------------------
