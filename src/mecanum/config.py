@@ -22,7 +22,8 @@ from typing import Any
 
 __all__ = [
     "ConfigError", "Config", "RobotConfig", "TrajectoryConfig", "ControllerConfig", "NetworkConfig",
-    "SimulationConfig", "PhysicsConfig", "load_config", "config_from_dict", "to_toml", "markdown_table", "iter_fields",
+    "SimulationConfig", "PhysicsConfig", "load_config", "config_from_dict", "to_toml", "markdown_table",
+    "iter_fields",
 ]
 
 
@@ -118,7 +119,7 @@ class ControllerConfig:
                          choices=("constant", "error", "speed"))
     a: list = spec([3.0, 3.0, 3.0], "floats3", "1/s", "Base gains a_1, a_2, a_3 of K_1, K_2, K_3 (x, y, heading).",
                    lo=0, hi=1000, lo_open=True)
-    b: list = spec([20.0, 20.0, 20.0], "floats3", "1/(s m), 1/(s m), 1/(s rad)",
+    b: list = spec([5.0, 5.0, 5.0], "floats3", "1/(s m), 1/(s m), 1/(s rad)",
                    "Error slopes b_i of the `error` schedule: K_i = a_i + b_i |e_i|.", lo=0, hi=1e5)
     c_v: float = spec(5.0, "float", "1/m", "Speed coefficient of the `speed` schedule (gain per m/s of V_d).",
                       lo=0, hi=1e4)
@@ -146,8 +147,11 @@ class NetworkConfig:
     guard: str = spec("stop", "str", "-",
                       "On a non-finite or out-of-bound weight or output: `stop` the run with an error, or "
                       "`fallback` to the reference controller and log it.", choices=("stop", "fallback"))
-    weight_bound: float = spec(1e3, "float", "-", "Divergence guard: largest allowed |weight|, |bias| or |output|.",
+    weight_bound: float = spec(1e3, "float", "-", "Divergence guard: largest allowed |weight| or |bias|.",
                                lo=0, hi=1e12, lo_open=True)
+    output_bound: float = spec(10.0, "float", "m/s, m/s, rad/s",
+                               "Divergence guard: largest allowed |u_n| component (a correction beyond it is "
+                               "no command for a robot).", lo=0, hi=1e6, lo_open=True)
     weights_file: str | None = spec(None, "str", "-",
                                     "Start from the last row of this weights.csv (from `mecanum train` or a run).",
                                     optional=True)
@@ -166,6 +170,13 @@ class SimulationConfig:
                            "Kinematic pose integration: `exact` (SE(2) exponential) or `euler`.",
                            choices=("exact", "euler"))
     seed: int = spec(0, "int", "-", "Seed of every random perturbation in the run.", lo=0, hi=2**63 - 1)
+    on_bad_pose: str = spec("stop", "str", "-",
+                            "A non-finite or absurd measured pose: `stop` the run with an error naming the step, "
+                            "or `hold` (zero wheel speeds for that step, logged as pose_fault).",
+                            choices=("stop", "hold"))
+    max_pose_jump: float = spec(0.5, "float", "m",
+                                "A measured position farther than this from the previous good one counts as absurd.",
+                                lo=0, hi=1e6, lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -448,8 +459,8 @@ RUNTIME_ERRORS = [
      "move the points apart; a cusp (zero speed inside the curve) is refused the same way, with its location"),
     ("a path needing too many steps", "trajectory: would need 1e+09 control steps (limit 2000000)",
      "raise dt or max_speed, or shorten the path"),
-    ("a diverging network", "network diverged at step 12 (t = 1.20 s): a weight is non-finite or beyond "
-     "network.weight_bound = 1000; ...", "lower network.learning_rate or the gains, or set network.guard = \"fallback\""),
+    ("a diverging network", "network diverged at step 12 (t = 1.20 s): its output u_n is non-finite or beyond "
+     "network.output_bound = 10; ...", "lower network.learning_rate or the gains, or set network.guard = \"fallback\""),
     ("a non-finite measured pose", "step 40: measured pose (nan, 0.1, 0.0) is not finite; no command sent",
      "the sensor (or a plant) produced NaN; nothing reached the wheels"),
     ("an output folder in use", "--out: runs/paper already holds files; choose another folder or pass --overwrite",
@@ -480,3 +491,18 @@ def errors_markdown() -> str:
     for what, msg, meaning in RUNTIME_ERRORS:
         lines.append(f"| {what} | `{msg}` | {meaning} |")
     return "\n".join(lines) + "\n"
+
+
+def check(path: str, value):
+    """Validate one API argument against the field table: ``check("trajectory.dt", 0.1)``.
+
+    Returns the normalised value; raises ConfigError naming ``path`` exactly as a
+    configuration file would. Public API functions use this so that the same rules hold
+    whether a value comes from TOML, the CLI or Python.
+    """
+    sec, _, name = path.partition(".")
+    cls = _sections().get(sec)
+    fields = {f.name: f for f in dataclasses.fields(cls)} if cls else {}
+    if name not in fields:
+        raise KeyError(f"no configuration field {path!r}")  # a programming error, not bad input
+    return validate_value(path, value, fields[name].metadata["spec"])
