@@ -135,6 +135,8 @@ def test_closed_loop_reference_controller_bounded_error():
     m = res.metrics()
     assert m["max_abs_ex_m"] < 0.011 and m["max_abs_ey_m"] < 0.017
     assert m["max_abs_ephi_rad"] < math.radians(0.34)
+    # ... and finishes on the path
+    assert math.hypot(res["ex"][-1], res["ey"][-1]) < 0.002 and abs(res["ephi"][-1]) < math.radians(0.2)
     for col in ("w_fl_act", "tau_rr", "slip_vy"):
         assert col in res
     # the servos track: achieved wheel speeds follow the commands (one step later)
