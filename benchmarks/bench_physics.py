@@ -8,8 +8,9 @@
 2. Open-loop validation: achieved over commanded speed for pure forward 0.3 m/s, sideways
    0.3 m/s and rotation 1 rad/s, with the ideal N-roller figure sin(pi/N)/(pi/N) beside.
 3. Closed loop: the paper's network (``nn``) and the reference law on the path, kinematic
-   plant vs ``rollers`` vs ``fast``, ``paper`` and ``arc_length`` profiles; max |e_x|, |e_y|,
-   |e_phi| against the paper's 11 mm, 17 mm, 0.34 deg, and where each maximum happens.
+   plant vs ``rollers`` vs ``fast``, ``paper`` and ``arc_length`` profiles, and the ``paper``
+   profile with ``physics.start = "moving"``; max |e_x|, |e_y|, |e_phi| against the paper's
+   11 mm, 17 mm, 0.34 deg, and where each maximum happens.
 4. Perturbations under ``rollers``: payload x2, floor friction 0.5, a 1 N s lateral push at
    mid-path.
 """
@@ -138,6 +139,9 @@ def main(argv=None) -> None:
             res, wall = closed_loop(path, ctrl, plant, model, prof)
             label = f"{ctrl} {prof} {plant if plant == 'kinematic' else model}"
             print("   " + row(label, res, wall), flush=True)
+            if ctrl == "nn" and prof == "paper" and plant == "mujoco":
+                res2, wall2 = closed_loop(path, ctrl, plant, model, prof, start="moving")
+                print("   " + row(f"{label} start=moving", res2, wall2), flush=True)
             if a.figures and ctrl == "nn" and plant == "mujoco" and model == "rollers":
                 from pathlib import Path
 

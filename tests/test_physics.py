@@ -234,3 +234,18 @@ def test_mean_twist_inverts_the_se2_exponential(tw):
     start = (0.4, -1.0, 2.5)
     end = integrate_twist_scalar(*start, *tw, 0.1, True)
     assert _mean_twist(start, end, 0.1) == pytest.approx(tw, abs=1e-9)
+
+
+def test_start_moving_removes_the_start_from_rest_lag():
+    _mujoco()
+    from mecanum.plants.mujoco import MujocoPlant
+
+    robot = Robot()
+    w = robot.wheel_speeds_scalar(0.3, 0.0, 0.0)
+    moved = {}
+    for start in (None, (0.3, 0.0, 0.0)):
+        plant = MujocoPlant(robot, PhysicsParams(wheel_model="fast"), start_twist=start)
+        plant.reset((0.0, 0.0, 0.0))
+        moved[start is None] = plant.step(w, 0.1)[0]
+    assert moved[False] == pytest.approx(0.030, abs=3e-4)    # already moving: the kinematic 30 mm
+    assert moved[True] < 0.030 - 2e-3                          # from rest: friction-limited spin-up lags

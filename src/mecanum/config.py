@@ -220,6 +220,9 @@ class PhysicsConfig:
                                lo=-1e4, hi=1e4)
     push_duration: float = spec(0.02, "float", "s", "The push's impulse is spread evenly over this time.", lo=0,
                                 hi=10, lo_open=True)
+    start: str = spec("rest", "str", "-",
+                      "`rest`: the robot starts standing still; `moving`: already at the first reference "
+                      "sample's (V_d, 0, Omega_d), as the kinematic model assumes.", choices=("rest", "moving"))
 
 
 @dataclass(frozen=True)

@@ -86,6 +86,9 @@ class MujocoPlant:
     settle : float
         Seconds of physics with the wheels held still at each reset, so the robot rests on
         its contacts before the run starts (the clock is then set back to 0).
+    start_twist : (v_x, v_y, omega) or None
+        Body twist (m/s, m/s, rad/s) the robot already has at t = 0, wheels turning to match
+        (as the kinematic model assumes); None: start from rest.
 
     Log columns, each a mean over the previous control step (zeros in the first row):
     achieved wheel speeds (rad/s), servo torques (N m), and the slip twist: the chassis' mean
@@ -95,7 +98,7 @@ class MujocoPlant:
     log_columns = LOG_COLUMNS
 
     def __init__(self, robot: Robot | None = None, params: PhysicsParams | None = None, pushes=(),
-                 push_duration: float = 0.02, settle: float = 0.1):
+                 push_duration: float = 0.02, settle: float = 0.1, start_twist=None):
         self.mujoco = mj = import_mujoco()
         self.robot = robot or Robot()
         self.params = params or PhysicsParams()
@@ -108,6 +111,7 @@ class MujocoPlant:
         self.pushes = sorted((float(t), float(jx), float(jy)) for t, jx, jy in pushes)
         self.push_duration = float(push_duration)
         self.settle = float(settle)
+        self.start_twist = None if start_twist is None else tuple(float(v) for v in start_twist)
         m = self.model
         self._root_q = m.jnt_qposadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, "root")]
         self._root_v = m.jnt_dofadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, "root")]
@@ -116,6 +120,8 @@ class MujocoPlant:
         self._wq = [m.jnt_qposadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, f"wheel_{w.short}")]
                     for w in wheel_layout(self.robot)]
         self._gear = [float(m.actuator_gear[i, 0]) for i in self._act]
+        self._wv = [m.jnt_dofadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, f"wheel_{w.short}")]
+                    for w in wheel_layout(self.robot)]
         self._warn = [int(mj.mjtWarning.mjWARN_BADQACC), int(mj.mjtWarning.mjWARN_BADQVEL),
                       int(mj.mjtWarning.mjWARN_BADQPOS)]
         self.k = 0
@@ -151,6 +157,14 @@ class MujocoPlant:
             self._check("reset (settling)")
             d.qpos[qa:qa + 2] = (x, y)     # undo any creep while settling
             d.qvel[:] = 0.0
+        if self.start_twist is not None:
+            vx, vy, om = self.start_twist
+            va = self._root_v
+            c, sn = math.cos(phi), math.sin(phi)
+            d.qvel[va:va + 3] = (c * vx - sn * vy, sn * vx + c * vy, 0.0)
+            d.qvel[va + 3:va + 6] = (0.0, 0.0, om)          # free joint: angular velocity in the body frame
+            for adr, g, w in zip(self._wv, self._gear, self.robot.wheel_speeds_scalar(vx, vy, om)):
+                d.qvel[adr] = w / g
         d.time = 0.0
         self._phys_t = 0.0
         for i in range(len(d.warning)):
@@ -279,7 +293,14 @@ def _factory(cfg, robot):
         raise ConfigError(f"simulation.plant: {exc}") from None
     pc = cfg.physics
     pushes = () if pc.push_time is None else ((pc.push_time, 0.0, pc.push_impulse),)
-    return MujocoPlant(robot, params_from_config(pc), pushes=pushes, push_duration=pc.push_duration)
+    start = None
+    if pc.start == "moving":
+        from ..experiment import build_trajectory
+
+        r0 = build_trajectory(cfg).references()[0]
+        start = (r0[3], 0.0, r0[4])
+    return MujocoPlant(robot, params_from_config(pc), pushes=pushes, push_duration=pc.push_duration,
+                       start_twist=start)
 
 
 def _register():
