@@ -222,7 +222,7 @@ def build_mjcf(robot: Robot, params: PhysicsParams | None = None) -> str:
     add('  </default>')
     add('  <worldbody>')
     add('    <light name="sun" pos="0 0 6" dir="0 0 -1" directional="true"/>')
-    add('    <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="1" conaffinity="0"/>')
+    add('    <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="0" conaffinity="0"/>')
     add(f'    <body name="chassis" pos="0 0 {chassis_height(robot, p):.9g}">')
     add('      <freejoint name="root"/>')
     add(f'      <inertial pos="0 0 {box_z:.9g}" mass="{p.mass:.9g}" diaginertia="{ix:.9g} {iy:.9g} {iz:.9g}"/>')
@@ -256,7 +256,7 @@ def build_mjcf(robot: Robot, params: PhysicsParams | None = None) -> str:
                 add(f'          <inertial pos="0 0 0" mass="{rm:.9g}" diaginertia="{ir_ax:.9g} {ir_tr:.9g} '
                     f'{ir_tr:.9g}"/>')
                 add(f'          <geom name="roller_{w.short}_{i}" type="ellipsoid" size="{h:.9g} {b:.9g} {b:.9g}" '
-                    f'contype="0" conaffinity="1" mass="0" rgba=".85 .55 .15 1"/>')
+                    f'contype="0" conaffinity="0" mass="0" rgba=".85 .55 .15 1"/>')
                 add('        </body>')
         else:
             # omni wheel turned 45 deg: capsule axis u = z x a (free direction), drive along a
@@ -272,13 +272,19 @@ def build_mjcf(robot: Robot, params: PhysicsParams | None = None) -> str:
         add('      </body>')
     add('    </body>')
     add('  </worldbody>')
-    if fast:
-        add('  <contact>')
+    add('  <contact>')
+    if not fast:
+        # rollers touch only the floor, by explicit pairs: no broadphase over 4 N geoms (20 % faster)
+        for w in wheels:
+            for i in range(n):
+                add(f'    <pair geom1="floor" geom2="roller_{w.short}_{i}" condim="3" '
+                    f'friction="{mu:.9g} {mu:.9g} 0.005 0.0001 0.0001" solref="{tc:.9g} {dr:.9g}"/>')
+    else:
         for w in wheels:
             # capsule-plane frame: first tangent along the capsule axis (the free direction)
             add(f'    <pair name="contact_{w.short}" geom1="floor" geom2="tyre_{w.short}" condim="3" '
                 f'friction="{FREE_FRICTION:.9g} {mu:.9g} 0.005 0.0001 0.0001" solref="{tc:.9g} {dr:.9g}"/>')
-        add('  </contact>')
+    add('  </contact>')
     gear = math.sqrt(2.0) if fast else 1.0
     add('  <actuator>')
     for w in wheels:

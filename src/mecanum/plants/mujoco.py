@@ -136,7 +136,10 @@ class MujocoPlant:
 
     # --- protocol -------------------------------------------------------------------------
     def reset(self, pose, rng=None):
-        """Put the robot at rest at ``pose`` (x, y, phi) on the floor; clock and step count to 0."""
+        """Put the robot at ``pose`` (x, y, phi) on the floor, at rest (or at ``start_twist``); clock and steps to 0.
+
+        ``rng`` is unused: the physics plant has no randomness.
+        """
         mj, m, d = self.mujoco, self.model, self.data
         x, y, phi = (float(v) for v in pose)
         mj.mj_resetData(m, d)
