@@ -2,7 +2,8 @@
 
 A curve provides ``point(u)`` and exact ``derivative(u, order)``; the base class derives
 signed curvature, speed and arc length from them. :class:`~mecanum.bezier.Bezier` is one;
-:class:`Circle` and :class:`Lemniscate` are analytic ones for the trajectory suite.
+:class:`Circle`, :class:`Lemniscate`, :class:`SCurve` and :class:`RoundedSquare` are analytic
+ones for the trajectory suite (docs/bench.md).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import math
 
 import numpy as np
 
-__all__ = ["Curve", "Circle", "Lemniscate"]
+__all__ = ["Curve", "Circle", "Lemniscate", "SCurve", "RoundedSquare"]
 
 
 class Curve:
@@ -129,5 +130,102 @@ class Lemniscate(Curve):
         w = 2 * math.pi
         x = self.a * w**order * np.sin(w * uu + order * math.pi / 2)
         y = 0.5 * self.a * (2 * w) ** order * np.sin(2 * w * uu + order * math.pi / 2)
+        out = np.column_stack([x, y])
+        return out[0] if scalar else out
+
+
+class SCurve(Curve):
+    """An S-curve: a half period of a cosine, x = length u, y = (width/2)(1 - cos(pi u)).
+
+    Starts at the origin heading along +x, bends left, then right (one inflection at
+    u = 1/2), and ends at (length, width) heading along +x again. Largest curvature
+    (width/2)(pi/length)^2 at both ends (1/m). Exact derivatives of any order.
+    """
+
+    def __init__(self, length: float = 3.0, width: float = 2.0):
+        if not (math.isfinite(length) and length > 0):
+            raise ValueError(f"length: must be > 0 m (got {length!r})")
+        if not (math.isfinite(width) and width != 0):
+            raise ValueError(f"width: must be non-zero m (got {width!r})")
+        self.length_x, self.width = float(length), float(width)
+
+    def point(self, u):
+        return self.derivative(u, 0)
+
+    def derivative(self, u, order: int = 1):
+        uu, scalar = self._params(u)
+        h = 0.5 * self.width
+        if order == 0:
+            x, y = self.length_x * uu, h * (1.0 - np.cos(math.pi * uu))
+        else:
+            x = np.full_like(uu, self.length_x if order == 1 else 0.0)
+            # d^n/du^n of -cos(pi u) = -pi^n cos(pi u + n pi/2)
+            y = -h * math.pi**order * np.cos(math.pi * uu + order * math.pi / 2)
+        out = np.column_stack([x, y])
+        return out[0] if scalar else out
+
+
+class RoundedSquare(Curve):
+    """A closed square of ``side`` (m, outer) with quarter-circle corners of ``radius`` (m).
+
+    Parametrised by arc length (u = s / total length, so |P'(u)| is the constant total
+    length): it starts at ``(radius, 0)`` heading along +x, runs counter-clockwise and
+    returns to the start. Curvature is 0 on the sides and exactly 1/radius on the corners
+    (a step at each of the 8 joints: the tight-curvature case of the suite). Derivatives
+    are exact on each piece; at a joint the piece starting there is used.
+    """
+
+    def __init__(self, side: float = 2.0, radius: float = 0.25):
+        if not (math.isfinite(side) and side > 0):
+            raise ValueError(f"side: must be > 0 m (got {side!r})")
+        if not (math.isfinite(radius) and 0 < radius < side / 2):
+            raise ValueError(f"radius: must be in (0, side/2) m (got {radius!r})")
+        self.side, self.radius = float(side), float(radius)
+        self.straight = self.side - 2.0 * self.radius
+        self.arc = 0.5 * math.pi * self.radius
+        self.total = 4.0 * (self.straight + self.arc)
+
+    def length(self, u0: float = 0.0, u1: float = 1.0) -> float:
+        """Exact arc length between u0 and u1 (m)."""
+        return (u1 - u0) * self.total
+
+    def point(self, u):
+        return self.derivative(u, 0)
+
+    def derivative(self, u, order: int = 1):
+        """Exact d^order P / du^order on the piece holding each u (order 0: the point)."""
+        if not (isinstance(order, int) and order >= 0):
+            raise ValueError(f"order: must be an integer >= 0 (got {order!r})")
+        uu, scalar = self._params(u)
+        r, a, b = self.radius, self.straight, self.arc
+        s = uu * self.total
+        side_len = a + b
+        q = np.minimum((s // side_len).astype(int), 3)  # which side (0..3), each straight then corner
+        s_in = s - q * side_len
+        heading0 = q * (math.pi / 2)  # heading along the straight of side q
+        on_arc = s_in > a
+        th = heading0 + np.where(on_arc, (s_in - a) / r, 0.0)  # tangent heading
+        scale = self.total**order
+        if order == 0:
+            # start point of each straight, CCW from (r, 0): (side, r), (side - r, side), (0, side - r)
+            lo, hi = r, self.side - r
+            cx = np.choose(q, [lo, self.side, hi, 0.0])
+            cy = np.choose(q, [0.0, lo, self.side, hi])
+            c0, s0 = np.cos(heading0), np.sin(heading0)
+            lin = np.minimum(s_in, a)
+            x = cx + lin * c0
+            y = cy + lin * s0
+            # on the corner: centre = end of straight + r * left normal
+            ex, ey = x - r * s0, y + r * c0
+            x = np.where(on_arc, ex + r * np.sin(th), x)
+            y = np.where(on_arc, ey - r * np.cos(th), y)
+        elif order == 1:
+            x, y = scale * np.cos(th), scale * np.sin(th)
+        else:
+            # d^n/ds^n of the unit tangent on an arc: (1/r)^(n-1) rotated by (n-1) pi/2; 0 on straights
+            k = (1.0 / r) ** (order - 1)
+            ang = th + (order - 1) * math.pi / 2
+            x = np.where(on_arc, scale * k * np.cos(ang), 0.0)
+            y = np.where(on_arc, scale * k * np.sin(ang), 0.0)
         out = np.column_stack([x, y])
         return out[0] if scalar else out

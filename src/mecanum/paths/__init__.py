@@ -1,6 +1,8 @@
 """Named paths: the default stand-in path (package data) and the trajectory suite.
 
-``get(name)`` returns a curve; ``names()`` lists what exists. The default path's 14
+``get(name)`` returns a curve; ``names()`` lists what exists. The suite (docs/bench.md):
+the five named paths of :data:`NAMED` and the seeded random Bezier set ``random_00`` ..
+``random_19`` (:mod:`mecanum.paths.random_set`). The default path's 14
 control points live in ``default_path.json`` (designed by ``tools/design_default_path.py``;
 docs/decisions.md#default-path).
 """
@@ -12,9 +14,10 @@ from functools import lru_cache
 from importlib import resources
 
 from ..bezier import Bezier
-from ..curves import Circle, Lemniscate
+from ..curves import Circle, Lemniscate, RoundedSquare, SCurve
+from .random_set import random_bezier, random_names
 
-__all__ = ["get", "names", "default_path_info", "register"]
+__all__ = ["get", "names", "default_path_info", "register", "NAMED", "expand"]
 
 _REGISTRY: dict = {}
 
@@ -48,3 +51,25 @@ def default_path_info() -> dict:
 register("default", lambda: Bezier(default_path_info()["control_points"]))
 register("circle", lambda: Circle(radius=1.0, turns=1.0))
 register("figure_eight", lambda: Lemniscate(a=1.5))
+register("s_curve", lambda: SCurve(length=3.0, width=2.0))
+register("rounded_square", lambda: RoundedSquare(side=2.0, radius=0.25))
+for _i, _name in enumerate(random_names()):
+    register(_name, lambda i=_i: random_bezier(i))
+
+#: The suite's named (non-random) paths.
+NAMED = ("default", "circle", "figure_eight", "s_curve", "rounded_square")
+
+
+def expand(selection, option: str = "--trajectories") -> list[str]:
+    """Path names from a selection of names and groups ``all``, ``named``, ``random`` (order kept, no repeats)."""
+    from ..config import ConfigError
+
+    groups = {"all": names(), "named": [n for n in NAMED if n in _REGISTRY], "random": random_names()}
+    out: list[str] = []
+    for item in selection:
+        for name in groups.get(item, [item]):
+            if name not in _REGISTRY:
+                raise ConfigError(f"{option}: unknown path {name!r}; valid: {', '.join(names())}, or all, named, random")
+            if name not in out:
+                out.append(name)
+    return out
