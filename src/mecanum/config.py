@@ -22,7 +22,7 @@ from typing import Any
 
 __all__ = [
     "ConfigError", "Config", "RobotConfig", "TrajectoryConfig", "ControllerConfig", "NetworkConfig",
-    "SimulationConfig", "load_config", "config_from_dict", "to_toml", "markdown_table", "iter_fields",
+    "SimulationConfig", "ScenarioConfig", "BenchConfig", "load_config", "config_from_dict", "to_toml", "markdown_table", "iter_fields",
 ]
 
 
@@ -168,6 +168,47 @@ class SimulationConfig:
     seed: int = spec(0, "int", "-", "Seed of every random perturbation in the run.", lo=0, hi=2**63 - 1)
 
 
+SCENARIO_NAMES = ("nominal", "offset", "noise", "lag_saturation", "wheel_mismatch", "push")
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """``[scenario]``: the benchmark's disturbances (docs/bench.md#scenarios); ``name`` picks one for a run."""
+
+    name: str = spec("nominal", "str", "-", "Scenario of a single run: " + ", ".join(f"`{n}`" for n in SCENARIO_NAMES)
+                     + ".", choices=SCENARIO_NAMES)
+    offset: list = spec([0.2, -0.15, 0.2617993877991494], "pose", "m, m, rad",
+                        "`offset`: start pose minus the path's first sample, world frame (default 15 deg).")
+    noise_xy: float = spec(0.002, "float", "m", "`noise`: standard deviation of the measured x and y.", lo=0, hi=1)
+    noise_phi: float = spec(0.003490658503988659, "float", "rad",
+                            "`noise`: standard deviation of the measured heading (default 0.2 deg).", lo=0, hi=1)
+    lag_tau: float = spec(0.05, "float", "s", "`lag_saturation`: first-order wheel actuator time constant.", lo=0,
+                          hi=10)
+    max_wheel_speed: float = spec(14.0, "float", "rad/s",
+                                  "`lag_saturation`: wheel-speed limit (14 rad/s bites on tight turns at 0.3 m/s).",
+                                  lo=0, hi=1e4, lo_open=True)
+    radius_mismatch: float = spec(0.03, "float", "-",
+                                  "`wheel_mismatch`: true left wheel radii are (1 + this) times the model's.",
+                                  lo=-0.5, hi=0.5)
+    push_distance: float = spec(0.05, "float", "m",
+                                "`push`: sudden displacement to the left of the path (negative: right).", lo=-1,
+                                hi=1)
+    push_at: float = spec(0.5, "float", "-", "`push`: when, as a fraction of the trajectory's duration.", lo=0,
+                          hi=1)
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """``[bench]``: the matrix `mecanum bench` runs (comma-separated names; the CLI options override)."""
+
+    controllers: str = spec("all", "str", "-", "Controllers, or `all` (every registered one).")
+    trajectories: str = spec("all", "str", "-", "Paths, or the groups `all`, `named`, `random`.")
+    profiles: str = spec("paper,arc_length", "str", "-", "Timing profiles: `paper`, `arc_length`.")
+    scenarios: str = spec("all", "str", "-", "Scenarios, or `all`.")
+    warmup_steps: int = spec(200, "int", "-", "Untimed control steps per controller before the timed runs.", lo=0,
+                             hi=100000)
+
+
 @dataclass(frozen=True)
 class Config:
     """The whole configuration: one attribute per TOML section."""
@@ -177,6 +218,8 @@ class Config:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     network: NetworkConfig = field(default_factory=NetworkConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
+    bench: BenchConfig = field(default_factory=BenchConfig)
 
     def replace(self, **changes) -> "Config":
         """A copy with fields changed, keyed ``"section.field"`` (validated like a file)."""
