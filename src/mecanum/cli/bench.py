@@ -1,0 +1,64 @@
+"""``mecanum bench``: run the controller x trajectory x profile x scenario matrix; write the leaderboard."""
+
+from __future__ import annotations
+
+import shlex
+
+from .common import add_config_option, add_out_option, load, out_dir
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "bench", help="benchmark every controller on the trajectory and scenario suite; write a leaderboard",
+        description="Run every (controller, trajectory, profile, scenario) rollout in this process, timing each "
+                    "controller step alike, and write bench.json (a row per rollout), report.md (leaderboards, "
+                    "findings, figures/), traces.npz and config.toml; print the summary table. Selections take "
+                    "names or groups: all; for trajectories also named, random. See docs/bench.md.")
+    add_config_option(p)
+    add_out_option(p, "bench_out")
+    p.add_argument("--quick", action="store_true",
+                   help="a subset that runs in seconds: paths circle and s_curve, both profiles, all scenarios")
+    p.add_argument("--controllers", nargs="+", metavar="NAME", help="controllers (default: [bench] controllers)")
+    p.add_argument("--trajectories", nargs="+", metavar="NAME", help="named paths or groups all, named, random")
+    p.add_argument("--profiles", nargs="+", metavar="NAME", help="timing profiles: paper, arc_length, all")
+    p.add_argument("--scenarios", nargs="+", metavar="NAME",
+                   help="nominal, offset, noise, lag_saturation, wheel_mismatch, push, all")
+    p.add_argument("--plant", choices=("kinematic", "mujoco"), help="plant (default: simulation.plant)")
+    p.add_argument("--report", metavar="DIR", help="only rebuild report.md and figures of an existing bench folder")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..bench import resolve_matrix, run_bench
+    from ..report import regenerate, summary_text, write_outputs
+
+    if args.report:
+        files = regenerate(args.report)
+        print(f"rebuilt {args.report}/: {len(files)} files (report.md, figures/)")
+        return 0
+    cfg = load(args)
+    if args.plant:
+        cfg = cfg.replace(**{"simulation.plant": args.plant})
+    m = resolve_matrix(cfg, args.controllers, args.trajectories, args.profiles, args.scenarios, quick=args.quick)
+    cfg = cfg.replace(**{"bench.controllers": ",".join(m.controllers), "bench.trajectories": ",".join(m.trajectories),
+                         "bench.profiles": ",".join(m.profiles), "bench.scenarios": ",".join(m.scenarios)})
+    out = out_dir(args)
+    command = shlex.join(["mecanum", "bench", "--out", str(args.out)] + (["--config", args.config] if args.config else [])
+                         + (["--quick"] if args.quick else [])
+                         + sum(([f"--{k}", *v] for k, v in (("controllers", args.controllers),
+                                                           ("trajectories", args.trajectories),
+                                                           ("profiles", args.profiles),
+                                                           ("scenarios", args.scenarios)) if v), [])
+                         + (["--plant", args.plant] if args.plant else []))
+    print(f"bench: {m.size} rollouts ({len(m.controllers)} controllers x {len(m.trajectories)} trajectories x "
+          f"{len(m.profiles)} profiles x {len(m.scenarios)} scenarios), plant {cfg.simulation.plant}")
+    result = run_bench(cfg, m)
+    result.meta["command"] = command
+    write_outputs(out, result, cfg, command)
+    doc = result.to_dict()
+    print(summary_text(doc))
+    failed = sum(r["status"] != "ok" for r in doc["rows"])
+    if failed:
+        print(f"{failed} rollouts failed (listed in report.md and bench.json)")
+    print(f"wrote {out}/: bench.json report.md figures/ traces.npz config.toml ({result.meta['elapsed_s']:.1f} s)")
+    return 0
