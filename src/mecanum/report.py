@@ -94,7 +94,9 @@ def findings(doc: dict) -> list[str]:
                  for k in [(r["trajectory"], r["profile"], r["scenario"])]
                  if k in net_rows and r["status"] == "ok" and net_rows[k]["status"] == "ok"]
         if not pairs:
-            out.append(f"**Accuracy vs `{other}`:** no rollout where both `{net}` and `{other}` completed.")
+            why = next((r["failure"] for r in rows if r["controller"] == other and r["failure"]), None)
+            out.append(f"**Accuracy vs `{other}`:** no rollout where both `{net}` and `{other}` completed"
+                       + (f" (`{other}` failed: {why})." if why else "."))
             continue
         a = 1e3 * np.array([p[0]["rms_position_error_m"] for p in pairs])
         b = 1e3 * np.array([p[1]["rms_position_error_m"] for p in pairs])
@@ -127,7 +129,8 @@ def findings(doc: dict) -> list[str]:
         out.append("**Compute vs `mpc`:** the MPC is not in this bench, so the network's per-step saving over it is "
                    "not measured here (install the `mpc` extra and include `mpc`).")
     elif not any(r["controller"] == "mpc" and r["status"] == "ok" for r in rows):
-        out.append("**Compute vs `mpc`:** no MPC rollout completed, so its per-step cost is not measured.")
+        out.append("**Compute vs `mpc`:** no MPC rollout completed, so its per-step cost is not measured "
+                   "(see Failures).")
     return out
 
 
@@ -161,7 +164,7 @@ def summary_markdown(doc: dict) -> str:
     ctrls = [c for c, _ in board]
     scn, cell = _matrix_cells(doc, ctrls)
     lines = ["| rank | controller | " + " | ".join(scn) + " | all | median us/step | p95 us/step | failed |",
-             "|---:|---|" + "---:|" * (len(scn) + 5)]
+             "|---:|---|" + "---:|" * (len(scn) + 4)]
     for i, (c, a) in enumerate(board, 1):
         vals = " | ".join(_fmt(cell[c, s]["mean_rms_mm"], ".3f") for s in scn)
         lines.append(f"| {i} | `{c}` | {vals} | {_fmt(a['mean_rms_mm'], '.3f')} | {_fmt(a['step_us_median'], '.1f')} "
@@ -377,21 +380,30 @@ def write_report(out, doc: dict, traces: dict, command: str = "") -> list[Path]:
     return written
 
 
-def write_outputs(out, result, cfg, command: str = "") -> list[Path]:
-    """Write a bench folder: bench.json, traces.npz, report.md, figures/, config.toml."""
+def write_outputs(out, result, cfg, command: str = "") -> list[str]:
+    """Write a bench folder: bench.json, traces.npz, report.md, figures/, config.toml; return the names.
+
+    Everything is staged and published at the end (io.staged_output): a bench that fails
+    while writing leaves nothing new in ``out``.
+    """
+    import shutil
+
     from .experiment import write_config
-    from .io import atomic_writer
+    from .io import atomic_writer, staged_output
 
     out = Path(out)
     doc = result.to_dict()
-    with atomic_writer(out / "bench.json") as fh:
-        json.dump(doc, fh, indent=1, allow_nan=False)
-        fh.write("\n")
-    save_traces(out / "traces.npz", result.traces)
-    files = [out / "bench.json", out / "traces.npz"]
-    files += write_report(out, doc, result.traces, command)
-    write_config(cfg, out / "config.toml", note=f"Bench matrix resolved into [bench].\n{command}")
-    return files + [out / "config.toml"]
+    with staged_output(out) as stage:
+        with atomic_writer(stage / "bench.json") as fh:
+            json.dump(doc, fh, indent=1, allow_nan=False)
+            fh.write("\n")
+        save_traces(stage / "traces.npz", result.traces)
+        write_report(stage, doc, result.traces, command)
+        write_config(cfg, stage / "config.toml", note=f"Bench matrix resolved into [bench].\n{command}")
+        names = sorted(f.name for f in stage.iterdir())
+        if (out / "figures").is_dir():  # --overwrite: the new figures/ replaces the old one whole
+            shutil.rmtree(out / "figures")
+    return names
 
 
 def regenerate(out) -> list[Path]:
