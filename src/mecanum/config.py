@@ -217,6 +217,8 @@ class Config:
     ----------
     robot, trajectory, controller, network, simulation :
         The section objects (RobotConfig, ...), each defaulting to the paper's values.
+    scenario, bench :
+        The benchmark's disturbances and matrix (ScenarioConfig, BenchConfig; docs/bench.md).
     """
 
     robot: RobotConfig = field(default_factory=RobotConfig)
