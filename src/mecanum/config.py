@@ -22,7 +22,7 @@ from typing import Any
 
 __all__ = [
     "ConfigError", "Config", "RobotConfig", "TrajectoryConfig", "ControllerConfig", "NetworkConfig",
-    "SimulationConfig", "ScenarioConfig", "BenchConfig", "load_config", "config_from_dict", "to_toml", "markdown_table", "iter_fields",
+    "SimulationConfig", "load_config", "config_from_dict", "to_toml", "markdown_table", "iter_fields",
 ]
 
 
