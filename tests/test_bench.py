@@ -98,7 +98,8 @@ def test_findings_are_computed_from_the_rows_and_degrade_gracefully():
     doc = {"matrix": {"controllers": ["nn", "reference", "mpc"], "scenarios": ["nominal"]}, "rows": rows,
            "meta": {}}
     text = "\n".join(findings(doc))
-    assert "3.00 mm against 3.00 mm (1.00x, about the same); it is lower in 1 of 2" in text
+    assert "3.00 mm against 3.00 mm (1.00x, about the same); per rollout its RMS error is a median 1.40x" in text
+    assert "lower in 1 of 2. By scenario (ratio of means): nominal 1.00x." in text
     assert "3.00 mm against 1.00 mm (3.00x, higher)" in text
     assert "5.0 us per control step against 200.0 us for the MPC: **40x cheaper per step**" in text
     assert "`pid` is not in this bench" in text

@@ -27,7 +27,7 @@ import numpy as np
 
 from .config import Config, ConfigError
 
-__all__ = ["Matrix", "BenchResult", "QUICK", "TIMING_KEYS", "resolve_matrix", "run_bench", "cpu_model",
+__all__ = ["Matrix", "BenchResult", "QUICK", "TIMING_KEYS", "resolve_matrix", "run_bench", "check_plant", "cpu_model",
            "split_names", "METRIC_KEYS"]
 
 #: The ``--quick`` subset: every selected controller and scenario, both profiles, on the two shortest named paths.
@@ -203,6 +203,14 @@ def _warm_up(cfg: Config, name: str, trajectory, steps: int) -> None:
         pass
 
 
+def check_plant(cfg: Config) -> None:
+    """Raise ConfigError now if the configured plant cannot be built (not one failure row per rollout)."""
+    if cfg.simulation.plant != "kinematic":
+        from .experiment import build_plant
+
+        build_plant(cfg)
+
+
 def run_bench(cfg: Config, matrix: Matrix, progress: bool = True, named_traces=None) -> BenchResult:
     """Run every rollout of ``matrix`` with ``cfg``'s robot, timing and scenario parameters.
 
@@ -220,6 +228,7 @@ def run_bench(cfg: Config, matrix: Matrix, progress: bool = True, named_traces=N
     from .scenarios import build_simulation, describe
     from .trajectory import make_trajectory
 
+    check_plant(cfg)
     t = cfg.trajectory
     named = set(NAMED if named_traces is None else named_traces)
     trace_scn = TRACE_SCENARIO if TRACE_SCENARIO in matrix.scenarios else matrix.scenarios[0]

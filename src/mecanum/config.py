@@ -199,7 +199,7 @@ class ScenarioConfig:
 
 @dataclass(frozen=True)
 class BenchConfig:
-    """``[bench]``: the matrix `mecanum bench` runs (comma-separated names; the CLI options override)."""
+    """``[bench]``: the matrix `mecanum bench` runs (comma-separated names, docs/decisions.md#bench-lists)."""
 
     controllers: str = spec("all", "str", "-", "Controllers, or `all` (every registered one).")
     trajectories: str = spec("all", "str", "-", "Paths, or the groups `all`, `named`, `random`.")

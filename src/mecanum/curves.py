@@ -3,7 +3,7 @@
 A curve provides ``point(u)`` and exact ``derivative(u, order)``; the base class derives
 signed curvature, speed and arc length from them. :class:`~mecanum.bezier.Bezier` is one;
 :class:`Circle`, :class:`Lemniscate`, :class:`SCurve` and :class:`RoundedSquare` are analytic
-ones for the trajectory suite (docs/bench.md).
+ones for the trajectory suite (docs/bench.md, docs/decisions.md#suite-curves).
 """
 
 from __future__ import annotations

@@ -100,15 +100,20 @@ def findings(doc: dict) -> list[str]:
             continue
         a = 1e3 * np.array([p[0]["rms_position_error_m"] for p in pairs])
         b = 1e3 * np.array([p[1]["rms_position_error_m"] for p in pairs])
-        wa = 1e3 * max(p[0]["max_position_error_m"] for p in pairs)
-        wb = 1e3 * max(p[1]["max_position_error_m"] for p in pairs)
         ratio = float(np.mean(a) / np.mean(b)) if np.mean(b) > 0 else math.inf
+        per = a[b > 0] / b[b > 0]
         lower = int(np.sum(a < b))
         word = "lower" if ratio < 0.98 else "higher" if ratio > 1.02 else "about the same"
+        by_scn = []
+        for scn in doc["matrix"]["scenarios"]:
+            sa = [x for x, p in zip(a, pairs) if p[0]["scenario"] == scn]
+            sb = [y for y, p in zip(b, pairs) if p[0]["scenario"] == scn]
+            if sa and np.mean(sb) > 0:
+                by_scn.append(f"{scn} {np.mean(sa) / np.mean(sb):.2f}x")
         out.append(f"**Accuracy vs `{other}`:** over the {len(pairs)} rollouts both completed, the network's mean "
                    f"RMS position error is {np.mean(a):.2f} mm against {np.mean(b):.2f} mm ({ratio:.2f}x, {word}); "
-                   f"it is lower in {lower} of {len(pairs)} rollouts; worst-case error {wa:.1f} mm against "
-                   f"{wb:.1f} mm.")
+                   f"per rollout its RMS error is a median {np.median(per):.2f}x `{other}`'s, lower in {lower} of "
+                   f"{len(pairs)}. By scenario (ratio of means): {', '.join(by_scn)}.")
     nt = net_all["step_us_median"]
     for other in COMPARED:
         if other not in ctrls:

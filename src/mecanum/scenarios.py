@@ -14,7 +14,8 @@ and options of the kinematic plant (true wheel radii, actuator lag, pushes).
                     ``push_at`` (half) of the duration.
 
 All randomness (the noise) comes from the run's seed (``simulation.seed``), so a scenario
-run is reproducible, and every controller sees the same noise sequence.
+run is reproducible, and every controller sees the same noise sequence
+(docs/decisions.md#scenario-definitions, docs/decisions.md#bench-seeds).
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..bench import resolve_matrix, run_bench
+    from ..bench import check_plant, resolve_matrix, run_bench
     from ..report import regenerate, summary_text, write_outputs
 
     if args.report:
@@ -42,14 +42,14 @@ def run(args) -> int:
     m = resolve_matrix(cfg, args.controllers, args.trajectories, args.profiles, args.scenarios, quick=args.quick)
     cfg = cfg.replace(**{"bench.controllers": ",".join(m.controllers), "bench.trajectories": ",".join(m.trajectories),
                          "bench.profiles": ",".join(m.profiles), "bench.scenarios": ",".join(m.scenarios)})
+    check_plant(cfg)
     out = out_dir(args)
-    command = shlex.join(["mecanum", "bench", "--out", str(args.out)] + (["--config", args.config] if args.config else [])
-                         + (["--quick"] if args.quick else [])
-                         + sum(([f"--{k}", *v] for k, v in (("controllers", args.controllers),
-                                                           ("trajectories", args.trajectories),
-                                                           ("profiles", args.profiles),
-                                                           ("scenarios", args.scenarios)) if v), [])
-                         + (["--plant", args.plant] if args.plant else []))
+    words = ["mecanum", "bench", "--out", str(args.out)] + (["--config", args.config] if args.config else [])
+    words += ["--quick"] if args.quick else []
+    for opt in ("controllers", "trajectories", "profiles", "scenarios"):
+        words += [f"--{opt}", *getattr(args, opt)] if getattr(args, opt) else []
+    words += ["--plant", args.plant] if args.plant else []
+    command = shlex.join(words)
     print(f"bench: {m.size} rollouts ({len(m.controllers)} controllers x {len(m.trajectories)} trajectories x "
           f"{len(m.profiles)} profiles x {len(m.scenarios)} scenarios), plant {cfg.simulation.plant}")
     result = run_bench(cfg, m)

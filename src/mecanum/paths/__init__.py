@@ -69,7 +69,8 @@ def expand(selection, option: str = "--trajectories") -> list[str]:
     for item in selection:
         for name in groups.get(item, [item]):
             if name not in _REGISTRY:
-                raise ConfigError(f"{option}: unknown path {name!r}; valid: {', '.join(names())}, or all, named, random")
+                raise ConfigError(
+                    f"{option}: unknown path {name!r}; valid: {', '.join(names())}, or all, named, random")
             if name not in out:
                 out.append(name)
     return out
