@@ -10,7 +10,7 @@ Timing (docs/decisions.md#bench-timing): every controller's ``command`` call is 
 the simulator with ``time.perf_counter_ns`` (``Simulation(time_controller=True)``), after
 an untimed warm-up of ``bench.warmup_steps`` steps per controller; rollouts are
 interleaved (for each trajectory, profile and scenario, every controller in turn) and the
-garbage collector is paused during each rollout, so all controllers meet the same machine
+garbage collector is paused during each rollout (and the objects alive at the start frozen), so all controllers meet the same machine
 conditions and the ratios between them hold.
 """
 
@@ -250,6 +250,8 @@ def run_bench(cfg: Config, matrix: Matrix, progress: bool = True, named_traces=N
 
     base_limit = build_robot(cfg).max_wheel_speed
     bar = tqdm(total=matrix.size, desc="bench", unit="run", disable=None if progress else True, leave=False)
+    gc.collect()
+    gc.freeze()  # what exists now is never scanned again: the collections between rollouts stay cheap
     try:
         for tname in matrix.trajectories:
             for prof in matrix.profiles:
@@ -268,7 +270,6 @@ def run_bench(cfg: Config, matrix: Matrix, progress: bool = True, named_traces=N
                             if isinstance(traj, Exception):
                                 raise traj
                             sim = build_simulation(cfg, traj, create(cname, cfg), scn, time_controller=True)
-                            gc.collect()
                             gc.disable()
                             try:
                                 result = sim.run(cfg.simulation.seed)
@@ -287,6 +288,7 @@ def run_bench(cfg: Config, matrix: Matrix, progress: bool = True, named_traces=N
                         bar.update(1)
     finally:
         bar.close()
+        gc.unfreeze()
     res.meta = {"cpu": cpu_model(), "python": platform.python_version(), "numpy": np.__version__,
                 "platform": platform.platform(), "mecanum": __version__, "plant": cfg.simulation.plant,
                 "seed": cfg.simulation.seed, "warmup_steps": cfg.bench.warmup_steps,
