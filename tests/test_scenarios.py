@@ -95,3 +95,28 @@ def test_scenario_selection_and_bad_values():
         _cfg(name="wind")
     cfg = _cfg(name="push")
     assert build_simulation(cfg, build_trajectory(cfg), None).plant.pushes  # name picks the default scenario
+
+
+class _FakePlant:
+    """A plant of another kind: optional perturb() receives the scenario's plant options."""
+
+    log_columns = ()
+
+    def __init__(self, with_perturb):
+        self.got = None
+        if with_perturb:
+            self.perturb = lambda **opts: setattr(self, "got", opts)
+
+
+def test_other_plants_get_the_options_through_perturb_or_refuse(monkeypatch):
+    from mecanum import experiment
+
+    cfg = config_from_dict({"trajectory": {"path": "circle"}, "simulation": {"plant": "mujoco"}})
+    tr = build_trajectory(cfg)
+    monkeypatch.setitem(experiment._PLANTS, "mujoco", lambda c, robot: _FakePlant(True))
+    sim = build_simulation(cfg, tr, None, "wheel_mismatch")
+    assert sim.plant.got == {"wheel_radii": pytest.approx((0.0309, 0.03, 0.0309, 0.03))}
+    assert build_simulation(cfg, tr, None, "noise").plant.got is None  # nothing plant-side to apply
+    monkeypatch.setitem(experiment._PLANTS, "mujoco", lambda c, robot: _FakePlant(False))
+    with pytest.raises(ConfigError, match="plant 'mujoco' cannot apply lag_tau"):
+        build_simulation(cfg, tr, None, "lag_saturation")
