@@ -130,8 +130,9 @@ def build_simulation(cfg: Config, trajectory, controller, scenario: str | None =
         model = dataclasses.replace(model, max_wheel_speed=s.max_wheel_speed)
     true_robot = dataclasses.replace(model, max_wheel_speed=None)
     start = s.initial_pose if s.initial_pose is not None else cfg.simulation.initial_pose
+    sc = cfg.simulation
     return Simulation(trajectory, controller, _plant(cfg, true_robot, s.plant_options), model, start, s.noise,
-                      time_controller=time_controller)
+                      time_controller=time_controller, on_bad_pose=sc.on_bad_pose, max_pose_jump=sc.max_pose_jump)
 
 
 def run_scenario(cfg: Config, scenario: str | None = None, controller: str | None = None, trajectory=None,
