@@ -104,6 +104,10 @@ def test_findings_are_computed_from_the_rows_and_degrade_gracefully():
     assert "5.0 us per control step against 200.0 us for the MPC: **40x cheaper per step**" in text
     assert "`pid` is not in this bench" in text
     assert "costs 5.0x as much" in text
+    assert "Network variants" not in text
+    doc_v = {"matrix": {"controllers": ["nn", "nn_random"], "scenarios": ["nominal"]},
+             "rows": rows[:2] + [_row("nn_random", "a", "nominal", 0.006, 5000)], "meta": {}}
+    assert "3.00 mm for `nn`; 6.00 mm for `nn_random`." in "\n".join(findings(doc_v))
     doc2 = {"matrix": {"controllers": ["nn", "reference"], "scenarios": ["nominal"]},
             "rows": [r for r in rows if r["controller"] != "mpc"], "meta": {}}
     assert "MPC is not in this bench" in "\n".join(findings(doc2))

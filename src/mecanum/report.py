@@ -114,6 +114,11 @@ def findings(doc: dict) -> list[str]:
                    f"RMS position error is {np.mean(a):.2f} mm against {np.mean(b):.2f} mm ({ratio:.2f}x, {word}); "
                    f"per rollout its RMS error is a median {np.median(per):.2f}x `{other}`'s, lower in {lower} of "
                    f"{len(pairs)}. By scenario (ratio of means): {', '.join(by_scn)}.")
+    variants = [(c, aggregate([r for r in rows if r["controller"] == c])) for c in ctrls if c.startswith(net + "_")]
+    variants = [(c, a) for c, a in variants if a["mean_rms_mm"] is not None]
+    if variants:
+        out.append(f"**Network variants:** mean RMS position error {net_all['mean_rms_mm']:.2f} mm for `{net}`; "
+                   + ", ".join(f"{a['mean_rms_mm']:.2f} mm for `{c}`" for c, a in variants) + ".")
     nt = net_all["step_us_median"]
     for other in COMPARED:
         if other not in ctrls:
