@@ -14,6 +14,15 @@ from pathlib import Path
 
 from .config import ConfigError
 
+def _file_mode() -> int:
+    """The mode a plain ``open()`` would give a new file (0666 less the umask)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+_MODE = _file_mode()
+
 __all__ = ["atomic_writer", "atomic_write_bytes", "prepare_output_dir", "staged_output"]
 
 
@@ -31,6 +40,7 @@ def atomic_writer(path, mode: str = "w", newline: str | None = ""):
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, _MODE)  # mkstemp makes 0600; results should read like any other file
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
