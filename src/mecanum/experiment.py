@@ -78,15 +78,15 @@ def build_plant(cfg: Config, robot: Robot | None = None):
 
 
 def run_config(cfg: Config, controller: str | None = None, trajectory=None, time_controller: bool = False):
-    """Simulate the configured experiment once; returns the :class:`~mecanum.simulate.Result`."""
-    from .simulate import Simulation
+    """Simulate the configured experiment once (under ``scenario.name``, nominal by default).
 
-    robot = build_robot(cfg)
+    Returns the :class:`~mecanum.simulate.Result`.
+    """
+    from .scenarios import build_simulation
+
     traj = trajectory if trajectory is not None else build_trajectory(cfg)
-    s = cfg.simulation
-    sim = Simulation(traj, build_controller(cfg, controller), build_plant(cfg, robot), robot, s.initial_pose,
-                     time_controller=time_controller, on_bad_pose=s.on_bad_pose, max_pose_jump=s.max_pose_jump)
-    return sim.run(cfg.simulation.seed)
+    return build_simulation(cfg, traj, build_controller(cfg, controller), time_controller=time_controller).run(
+        cfg.simulation.seed)
 
 
 def write_config(cfg: Config, path, note: str = "") -> None:
@@ -116,22 +116,20 @@ def pretrain(cfg: Config, trajectory=None):
 
 
 def comparison(cfg: Config, trajectory=None, pretrained=None) -> list[tuple[str, object]]:
-    """The paper's table on one path: the network's four variants, the reference law, feed-forward.
+    """The paper's table on one path (and scenario): the network's four variants, the reference law, feed-forward.
 
     ``pretrained`` is a flat parameter list (from :func:`pretrain` or a weights file);
     without it the two pre-trained rows are left out. Returns (label, Result) pairs.
     """
     from .controllers.neural import NeuralController
     from .controllers.reference import ReferenceController, make_schedule
-    from .simulate import Simulation
+    from .scenarios import build_simulation
 
-    robot = build_robot(cfg)
     traj = trajectory if trajectory is not None else build_trajectory(cfg)
     n = cfg.network
 
     def sim(ctl):
-        return Simulation(traj, ctl, build_plant(cfg, robot), robot, cfg.simulation.initial_pose).run(
-            cfg.simulation.seed)
+        return build_simulation(cfg, traj, ctl).run(cfg.simulation.seed)
 
     def nn(params, lr):
         return NeuralController(n.hidden, lr, params, ReferenceController(make_schedule(cfg.controller)),

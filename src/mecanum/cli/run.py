@@ -19,6 +19,8 @@ def add_parser(sub) -> None:
                                                         "e.g. nn, reference, feedforward)")
     p.add_argument("--weights", metavar="FILE", help="start the network from the last row of this weights.csv")
     p.add_argument("--plant", metavar="NAME", help="plant: kinematic (default) or mujoco (physics extra)")
+    p.add_argument("--scenario", metavar="NAME", help="disturbance scenario (default: scenario.name, nominal): "
+                                                     "nominal, offset, noise, lag_saturation, wheel_mismatch, push")
     p.add_argument("--no-figures", action="store_true", help="skip the figures and the animation")
     p.add_argument("--no-animation", action="store_true", help="skip the animated GIF")
     p.add_argument("--no-compare", action="store_true", help="skip the comparison runs")
@@ -42,6 +44,8 @@ def run(args) -> int:
         changes["network.weights_file"] = args.weights
     if args.plant is not None:
         changes["simulation.plant"] = args.plant
+    if args.scenario is not None:
+        changes["scenario.name"] = args.scenario
     if changes:
         cfg = cfg.replace(**changes)
     out = out_dir(args)
