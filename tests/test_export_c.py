@@ -1,0 +1,272 @@
+"""The C export: strict compilation, sanitizers, replay against Python, guard, example loop."""
+
+from __future__ import annotations
+
+import csv
+import math
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mecanum.cli import main
+from mecanum.config import ConfigError, config_from_dict
+from mecanum.controllers.network import param_names
+from mecanum.experiment import run_config
+from mecanum.export import generate_c, render_sources, verify_c
+from mecanum.export.template import render
+from mecanum.export.toolchain import STRICT_FLAGS, code_size, compile_c, compilers, find_compiler
+from mecanum.export.verify import STEP_COLUMNS, build_harness, harness_info, python_replay, replay
+
+ROOT = Path(__file__).resolve().parents[1]
+CC = find_compiler()
+needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler on PATH (set CC, or install gcc or clang)")
+OFFSET = [0.05, -0.05, 0.1]  # start this far (m, m, rad) from the path's first sample
+
+
+def _path() -> str:
+    """The project's default path once its JSON is there, else the circle (docs/export_c.md)."""
+    from mecanum import paths
+
+    try:
+        paths.get("default")
+        return "default"
+    except (FileNotFoundError, OSError):
+        return "circle"
+
+
+def cfg_of(**sections):
+    d = {"trajectory": {"path": _path()}}
+    for sec, body in sections.items():
+        d.setdefault(sec, {}).update(body)
+    return config_from_dict(d)
+
+
+def offset_cfg(**sections):
+    from mecanum.experiment import build_trajectory
+
+    x0, y0, p0 = build_trajectory(cfg_of(**sections)).references()[0][:3]
+    sim = {"initial_pose": [x0 + OFFSET[0], y0 + OFFSET[1], p0 + OFFSET[2]]}
+    return cfg_of(simulation=sim, **sections)
+
+
+def steps_of(result):
+    return np.column_stack([result[c] for c in STEP_COLUMNS])
+
+
+# --- no compiler needed ---------------------------------------------------------------------
+def test_render_is_c99_with_math_only_and_config_constants():
+    cfg = cfg_of(controller={"schedule": "speed", "c_v": 4.5}, robot={"max_wheel_speed": 12.0})
+    src = render_sources(cfg, "double")
+    c = src["mecanum_controller.c"]
+    includes = [ln for ln in c.splitlines() if ln.startswith("#include")]
+    assert includes == ["#include <math.h>", '#include "mecanum_controller.h"']
+    assert "malloc" not in c
+    file_scope = [ln for ln in c.splitlines() if ln.startswith("static ") and not ln.startswith("static const ")]
+    assert all("(" in ln for ln in file_scope), file_scope  # only functions: no mutable globals
+    assert "C_V = 4.5" in c and "MAX_W = 12.0" in c and "B1" not in c  # only the configured schedule
+    assert "typedef double mecanum_real;" in src["mecanum_controller.h"]
+    f = render_sources(cfg, "float")
+    assert "typedef float mecanum_real;" in f["mecanum_controller.h"] and "expf(" in f["mecanum_controller.c"]
+
+
+def test_export_refuses_what_it_cannot_write(tmp_path):
+    with pytest.raises(ConfigError, match="controller.type"):
+        render_sources(cfg_of(controller={"type": "reference"}))
+    with pytest.raises(ConfigError, match="--real"):
+        render_sources(cfg_of(), "half")
+    assert main(["export-c", "--out", str(tmp_path), "--real", "double"]) == 0
+    assert main(["export-c", "--out", str(tmp_path)]) == 2  # non-empty folder without --overwrite
+
+
+def test_template_processor_rejects_unknown_names():
+    assert render("a\n//% if f\nb @X@\n//% else\nc\n//% endif\n", {"f": True}, {"X": "1"}) == "a\nb 1\n"
+    assert render("//% if f\nb\n//% else\nc\n//% endif\n", {"f": False}, {}) == "c\n"
+    with pytest.raises(KeyError):
+        render("@Y@\n", {}, {})
+    with pytest.raises(KeyError):
+        render("//% if g\n//% endif\n", {}, {})
+
+
+# --- compiled -------------------------------------------------------------------------------
+VARIANTS = [
+    {},
+    {"network": {"order": "learn-then-act", "input_frame": "world"}},
+    {"network": {"hidden": 5, "guard": "fallback"}, "controller": {"schedule": "constant"}},
+    {"network": {"hidden": 1}, "controller": {"schedule": "speed"}, "robot": {"max_wheel_speed": 9.0}},
+]
+
+
+@needs_cc
+@pytest.mark.parametrize("name", ["gcc", "clang"])
+def test_strict_warnings_with_each_compiler(name, tmp_path):
+    path = compilers().get(name)
+    if path is None:
+        pytest.skip(f"{name} is not installed")
+    for i, v in enumerate(VARIANTS):
+        for real in ("double", "float"):
+            d = tmp_path / f"{i}{real}"
+            generate_c(cfg_of(**v), d, real)
+            exe = build_harness(d, tmp_path, STRICT_FLAGS[1:] + ("-O2",), [path], name=f"h{i}{real}")
+            assert harness_info(exe)[2] == (8 if real == "double" else 4)
+    obj = compile_c([path], [d / "mecanum_controller.c"], tmp_path / "m.o", [*STRICT_FLAGS, "-Os", "-c"])
+    size = code_size(obj)
+    if size is not None:
+        assert size["data"] == 0 and size["bss"] == 0  # no globals beyond constants
+
+
+@needs_cc
+def test_only_libm_symbols_and_footprint(tmp_path):
+    generate_c(cfg_of(), tmp_path / "m")
+    obj = compile_c(CC, [tmp_path / "m" / "mecanum_controller.c"], tmp_path / "m.o", ["-std=c99", "-Os", "-c"])
+    nm = subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True)
+    if nm.returncode == 0:
+        undefined = {ln.split()[-1] for ln in nm.stdout.splitlines() if ln.strip()}
+        assert undefined <= {"exp", "sin", "cos", "sincos", "fmod", "fabs"}, undefined
+    exe = build_harness(tmp_path / "m", tmp_path, ("-O2",))
+    assert harness_info(exe)[0] <= 512
+    size = code_size(obj)
+    if size is not None:
+        assert size["text"] <= 4096
+
+
+@needs_cc
+@pytest.mark.parametrize("real", ["double", "float"])
+def test_replay_matches_python_from_the_start_and_from_an_offset(real, tmp_path):
+    for tag, cfg in (("start", cfg_of()), ("offset", offset_cfg())):
+        d = tmp_path / tag
+        generate_c(cfg, d, real)
+        rep = verify_c(d, bench_steps=None)  # runs DIR/config.toml in-process
+        assert rep.passed, "\n".join(rep.lines())
+        assert rep.errors["wheels"] <= (1e-9 if real == "double" else 1e-4)
+        assert rep.errors["weights"] <= (1e-9 if real == "double" else 1e-4)
+        if real == "double":
+            assert rep.errors["un"] <= 1e-9 and rep.errors["ur"] <= 1e-9
+        assert rep.steps == len(run_config(cfg))
+
+
+@needs_cc
+def test_replay_of_a_log_file_and_the_cli(tmp_path, capsys):
+    cfg = offset_cfg(network={"order": "learn-then-act"})
+    log = tmp_path / "log.csv"
+    run_config(cfg).to_csv(log)
+    cfg_file = tmp_path / "c.toml"
+    cfg_file.write_text(f'[trajectory]\npath = "{_path()}"\n[network]\norder = "learn-then-act"\n'
+                        f"[simulation]\ninitial_pose = {cfg.simulation.initial_pose}\n")
+    out = tmp_path / "gen"
+    assert main(["export-c", "--config", str(cfg_file), "--out", str(out)]) == 0
+    assert main(["verify-c", str(out), "--log", str(log), "--bench-steps", "20000"]) == 0
+    text = capsys.readouterr().out
+    assert "PASS" in text and "sizeof(mecanum_ctrl) = 256 B" in text and "ns per mecanum_ctrl_step" in text
+    # a log of another run (other start weights) is caught, with the reason
+    other = tmp_path / "other.csv"
+    run_config(cfg.replace(**{"network.init": "random"})).to_csv(other)
+    assert main(["verify-c", str(out), "--log", str(other), "--bench-steps", "0"]) == 1
+    assert "first weights differ" in capsys.readouterr().out
+    with open(log, newline="") as fh:
+        header = next(csv.reader(fh))
+    thin = tmp_path / "thin.csv"
+    run_config(cfg).to_csv(thin, columns=[c for c in header if not c.startswith("W2")])
+    assert main(["verify-c", str(out), "--log", str(thin), "--bench-steps", "0"]) == 2
+
+
+@needs_cc
+def test_weights_csv_start(tmp_path):
+    h = 3
+    names = param_names(h)
+    rng = np.random.default_rng(7)
+    w = tmp_path / "weights.csv"
+    rows = [rng.normal(0, 0.2, len(names)) for _ in range(2)]
+    with open(w, "w", newline="") as fh:
+        cw = csv.writer(fh)
+        cw.writerow(["step", *names])
+        for k, r in enumerate(rows):
+            cw.writerow([k, *(repr(float(v)) for v in r)])
+    d = tmp_path / "gen"
+    assert main(["export-c", "--out", str(d), "--weights", str(w), "--config", str(_write_path_cfg(tmp_path))]) == 0
+    rep = verify_c(d, bench_steps=None)
+    assert rep.passed, "\n".join(rep.lines())
+    exe = build_harness(d, tmp_path, ("-O2",))
+    out = replay(exe, steps_of(run_config(cfg_of()))[:1], len(names))
+    assert np.array_equal(out["params"][0], rows[-1])  # the last row, exactly
+
+
+def _write_path_cfg(tmp_path):
+    f = tmp_path / "p.toml"
+    f.write_text(f'[trajectory]\npath = "{_path()}"\n')
+    return f
+
+
+@needs_cc
+def test_guard_fires_on_an_absurd_learning_rate(tmp_path):
+    lr = {"learning_rate": 10.0}
+    fb = offset_cfg(network={**lr, "guard": "fallback"})
+    d = tmp_path / "fallback"
+    generate_c(fb, d)
+    rep = verify_c(d, bench_steps=None)
+    assert rep.guard_c and rep.guard_c == rep.guard_python, "\n".join(rep.lines())
+    assert rep.passed
+    # guard = stop: Python raises at the first guard step; C returns MECANUM_GUARD there, then stays stopped
+    stop = offset_cfg(network={**lr, "guard": "stop"})
+    steps = steps_of(run_config(fb))
+    k0 = python_replay(stop, steps)["diverged"]
+    assert k0 == rep.guard_c[0]
+    generate_c(stop, tmp_path / "stop")
+    exe = build_harness(tmp_path / "stop", tmp_path, ("-O2",))
+    out = replay(exe, steps, 24)
+    assert list(out["status"][:k0]) == [0] * k0 and out["status"][k0] == 1 and set(out["status"][k0 + 1:]) == {2}
+    assert not np.any(out["wheels"][k0:])
+    assert np.array_equal(out["wheels"][:k0], python_replay(stop, steps)["wheels"])
+
+
+@needs_cc
+def test_non_finite_input_gives_zero_wheels(tmp_path):
+    generate_c(cfg_of(), tmp_path / "m")
+    exe = build_harness(tmp_path / "m", tmp_path, ("-O2",))
+    steps = steps_of(run_config(cfg_of()))[:4].copy()
+    steps[1, 0] = math.nan
+    steps[2, 6] = math.inf
+    out = replay(exe, steps, 24)
+    assert list(out["status"]) == [0, 3, 3, 0]
+    assert not np.any(out["wheels"][1:3]) and np.all(np.isfinite(out["wheels"]))
+    assert np.array_equal(out["params"][1], out["params"][3])  # nothing learnt on bad input
+
+
+def _sanitized(tmp_path, d, name):
+    try:
+        exe = build_harness(d, tmp_path, ("-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
+                                          "-fno-omit-frame-pointer", *STRICT_FLAGS[1:]), name=name)
+        subprocess.run([str(exe), "info"], check=True, capture_output=True)
+    except (RuntimeError, subprocess.CalledProcessError) as exc:
+        pytest.skip(f"sanitizers unavailable with this compiler ({str(exc).splitlines()[0]})")
+    return exe
+
+
+@needs_cc
+def test_clean_under_address_and_undefined_sanitizers(tmp_path):
+    for i, (cfg, real) in enumerate([(offset_cfg(), "double"), (cfg_of(network={"hidden": 5}), "float"),
+                                     (offset_cfg(network={"learning_rate": 10.0, "guard": "fallback"}), "double")]):
+        d = tmp_path / f"m{i}"
+        generate_c(cfg, d, real)
+        exe = _sanitized(tmp_path, d, f"san{i}")
+        steps = steps_of(run_config(cfg))
+        out = replay(exe, steps, 7 * cfg.network.hidden + 3)
+        assert out["stderr"] == ""
+        if real == "double":
+            assert np.max(np.abs(out["wheels"] - python_replay(cfg, steps)["wheels"])) <= 1e-9
+
+
+@needs_cc
+def test_firmware_loop_example_builds_and_tracks(tmp_path):
+    ex = ROOT / "examples" / "c_firmware_loop"
+    for real in ("double", "float"):
+        gen = tmp_path / real
+        generate_c(cfg_of(), gen, real)
+        exe = compile_c(CC, [ex / "firmware_loop.c", ex / "board_sim.c", gen / "mecanum_controller.c"],
+                        tmp_path / f"loop_{real}", [*STRICT_FLAGS, "-O2", "-ffp-contract=off", f"-I{gen}"])
+        proc = subprocess.run([str(exe)], capture_output=True, text=True, timeout=30)
+        assert proc.returncode == 0, proc.stderr
+        words = proc.stdout.split()
+        late_error = float(words[words.index("error") + 1])
+        assert late_error < 1e-3 and "status reports 0" in proc.stdout  # started 7 cm off, tracks within 1 mm
