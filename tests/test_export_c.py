@@ -270,3 +270,17 @@ def test_firmware_loop_example_builds_and_tracks(tmp_path):
         words = proc.stdout.split()
         late_error = float(words[words.index("error") + 1])
         assert late_error < 1e-3 and "status reports 0" in proc.stdout  # started 7 cm off, tracks within 1 mm
+
+
+@needs_cc
+def test_verify_a_mecanum_run_folder(tmp_path, capsys):
+    """`mecanum run` keeps the weights in weights.csv beside log.csv; verify-c reads both."""
+    cfg_file = _write_path_cfg(tmp_path)
+    run = tmp_path / "run"
+    assert main(["run", "--config", str(cfg_file), "--out", str(run), "--no-figures", "--no-compare"]) == 0
+    gen = tmp_path / "gen"
+    assert main(["export-c", "--config", str(run / "config.toml"), "--out", str(gen)]) == 0
+    capsys.readouterr()
+    assert main(["verify-c", str(gen), "--log", str(run / "log.csv"), "--bench-steps", "0"]) == 0
+    text = capsys.readouterr().out
+    assert "(+ weights.csv)" in text and "PASS" in text

@@ -195,8 +195,9 @@ def verify_c(module_dir, log=None, cfg: Config | None = None, bench_steps: int |
              cc=None) -> VerifyReport:
     """Replay a run through the module in ``module_dir`` and compare with the Python; returns a report.
 
-    ``log``: a log.csv of the run (columns t, x, y, phi, x_d, .., w_rr and W1_..b2_); None
-    runs ``cfg`` (default: ``module_dir/config.toml``) in-process to make one.
+    ``log``: a log.csv of the run (columns t, x, y, phi, x_d, .., w_rr and W1_..b2_, or the
+    weights in a ``weights.csv`` beside it, as ``mecanum run`` writes them); None runs ``cfg``
+    (default: ``module_dir/config.toml``) in-process to make one.
     ``bench_steps``: steps of the C cost measurement (None: skip it).
     """
     from ..config import load_config
@@ -218,6 +219,15 @@ def verify_c(module_dir, log=None, cfg: Config | None = None, bench_steps: int |
     else:
         cols = load_log(log)
         log_name = str(log)
+        side = Path(log).with_name("weights.csv")
+        if any(c not in cols for c in names) and side.is_file():
+            # `mecanum run` keeps the weights out of log.csv, in weights.csv beside it (one row per step)
+            w = load_log(side)
+            n_log = len(cols[STEP_COLUMNS[0]]) if STEP_COLUMNS[0] in cols else 0
+            if any(len(v) != n_log for v in w.values()):
+                raise ConfigError(f"--log: {side} has not one row per step of {log}")
+            cols.update({c: v for c, v in w.items() if c in names})
+            log_name += " (+ weights.csv)"
     missing = [c for c in (*STEP_COLUMNS, *WHEEL_COLUMNS, *names) if c not in cols]
     if missing:
         raise ConfigError(f"--log: {log_name} lacks columns {', '.join(missing[:5])}"
