@@ -6,7 +6,7 @@ Targets (issue 6): <= 100 ns per mecanum_ctrl_step in double on this machine, si
 <= 512 B, code <= 4 KB at -Os. The C figure is the mean over N steps (default 10^6) replaying the
 configured run (re-initialised at each lap), best of 3 runs, CPU time, built -O2 -ffp-contract=off;
 the Python figure is the same replay through NeuralController.command + Robot.wheel_speeds_scalar,
-median of repeated timings, measured in this same run for the ratio.
+median of repeated timings (CPU time, like the C figure), measured in this same run for the ratio.
 """
 
 from __future__ import annotations
@@ -42,10 +42,10 @@ def python_step_ns(cfg, steps: np.ndarray, repeats: int) -> float:
     out = []
     for _ in range(repeats):
         ctl.reset(None, robot)
-        t0 = time.perf_counter_ns()
+        t0 = time.process_time_ns()  # CPU time, as the C harness's clock(): robust to a loaded machine
         for k, (pose, ref) in enumerate(rows):
             ik(*ctl.command(k, k * dt, pose, ref))
-        out.append((time.perf_counter_ns() - t0) / len(rows))
+        out.append((time.process_time_ns() - t0) / len(rows))
     return statistics.median(out)
 
 

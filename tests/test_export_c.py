@@ -25,22 +25,9 @@ needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler on PATH (set CC,
 OFFSET = [0.05, -0.05, 0.1]  # start this far (m, m, rad) from the path's first sample
 
 
-def _path() -> str:
-    """The project's default path once its JSON is there, else the circle (docs/export_c.md)."""
-    from mecanum import paths
-
-    try:
-        paths.get("default")
-        return "default"
-    except (FileNotFoundError, OSError):
-        return "circle"
-
-
 def cfg_of(**sections):
-    d = {"trajectory": {"path": _path()}}
-    for sec, body in sections.items():
-        d.setdefault(sec, {}).update(body)
-    return config_from_dict(d)
+    """The default run (the project's default path) with ``sections`` changed."""
+    return config_from_dict(sections)
 
 
 def offset_cfg(**sections):
@@ -152,8 +139,7 @@ def test_replay_of_a_log_file_and_the_cli(tmp_path, capsys):
     log = tmp_path / "log.csv"
     run_config(cfg).to_csv(log)
     cfg_file = tmp_path / "c.toml"
-    cfg_file.write_text(f'[trajectory]\npath = "{_path()}"\n[network]\norder = "learn-then-act"\n'
-                        f"[simulation]\ninitial_pose = {cfg.simulation.initial_pose}\n")
+    cfg_file.write_text(f'[network]\norder = "learn-then-act"\n[simulation]\ninitial_pose = {cfg.simulation.initial_pose}\n')
     out = tmp_path / "gen"
     assert main(["export-c", "--config", str(cfg_file), "--out", str(out)]) == 0
     assert main(["verify-c", str(out), "--log", str(log), "--bench-steps", "20000"]) == 0
@@ -184,7 +170,7 @@ def test_weights_csv_start(tmp_path):
         for k, r in enumerate(rows):
             cw.writerow([k, *(repr(float(v)) for v in r)])
     d = tmp_path / "gen"
-    assert main(["export-c", "--out", str(d), "--weights", str(w), "--config", str(_write_path_cfg(tmp_path))]) == 0
+    assert main(["export-c", "--out", str(d), "--weights", str(w), "--config", str(_write_default_cfg(tmp_path))]) == 0
     rep = verify_c(d, bench_steps=None)
     assert rep.passed, "\n".join(rep.lines())
     exe = build_harness(d, tmp_path, ("-O2",))
@@ -192,9 +178,9 @@ def test_weights_csv_start(tmp_path):
     assert np.array_equal(out["params"][0], rows[-1])  # the last row, exactly
 
 
-def _write_path_cfg(tmp_path):
+def _write_default_cfg(tmp_path):
     f = tmp_path / "p.toml"
-    f.write_text(f'[trajectory]\npath = "{_path()}"\n')
+    f.write_text("# the defaults\n")
     return f
 
 
@@ -275,7 +261,7 @@ def test_firmware_loop_example_builds_and_tracks(tmp_path):
 @needs_cc
 def test_verify_a_mecanum_run_folder(tmp_path, capsys):
     """`mecanum run` keeps the weights in weights.csv beside log.csv; verify-c reads both."""
-    cfg_file = _write_path_cfg(tmp_path)
+    cfg_file = _write_default_cfg(tmp_path)
     run = tmp_path / "run"
     assert main(["run", "--config", str(cfg_file), "--out", str(run), "--no-figures", "--no-compare"]) == 0
     gen = tmp_path / "gen"

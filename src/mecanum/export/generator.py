@@ -85,7 +85,8 @@ def render_sources(cfg: Config, real: str = "double", params=None) -> dict[str, 
         rows.append("    " + ", ".join(L(v) for v in p[i:i + per]) + ",")
     summary = [
         f"real = {real}; hidden = {h} ({7 * h + 3} parameters); learning_rate = {n.learning_rate!r}",
-        f"input_frame = {n.input_frame}; order = {n.order}; guard = {n.guard}; weight_bound = {n.weight_bound!r}",
+        f"input_frame = {n.input_frame}; order = {n.order}; guard = {n.guard}; weight_bound = {n.weight_bound!r}; "
+        f"output_bound = {n.output_bound!r}",
         f"schedule = {ctl.schedule}: {sched}; a = {list(ctl.a)}"
         + (f"; b = {list(ctl.b)}" if ctl.schedule == "error" else "")
         + (f"; c_v = {ctl.c_v!r}; c_w = {ctl.c_w!r}" if ctl.schedule == "speed" else ""),
@@ -103,7 +104,7 @@ def render_sources(cfg: Config, real: str = "double", params=None) -> dict[str, 
         "A1": L(ctl.a[0]), "A2": L(ctl.a[1]), "A3": L(ctl.a[2]),
         "B1": L(ctl.b[0]), "B2": L(ctl.b[1]), "B3": L(ctl.b[2]),
         "C_V": L(ctl.c_v), "C_W": L(ctl.c_w),
-        "ALPHA": L(n.learning_rate), "BOUND": L(n.weight_bound),
+        "ALPHA": L(n.learning_rate), "BOUND": L(n.weight_bound), "OUT_BOUND": L(n.output_bound),
         "INIT_P": "\n".join(rows),
         "INV_R": L(1.0 / rb.wheel_radius), "LEVER": L(lever),
         "MAX_W": L(rb.max_wheel_speed) if rb.max_wheel_speed is not None else "0",
