@@ -110,7 +110,9 @@ def test_only_libm_symbols_and_footprint(tmp_path):
     nm = subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True)
     if nm.returncode == 0:
         undefined = {ln.split()[-1] for ln in nm.stdout.splitlines() if ln.strip()}
-        assert undefined <= {"exp", "sin", "cos", "sincos", "fmod", "fabs"}, undefined
+        # memcpy/memset: calls a compiler may emit for the copy loops (clang -Os does); every C
+        # toolchain, freestanding ones included, must provide them
+        assert undefined <= {"exp", "sin", "cos", "sincos", "fmod", "fabs", "memcpy", "memset"}, undefined
     exe = build_harness(tmp_path / "m", tmp_path, ("-O2",))
     assert harness_info(exe)[0] <= 512
     size = code_size(obj)
@@ -131,6 +133,17 @@ def test_replay_matches_python_from_the_start_and_from_an_offset(real, tmp_path)
         if real == "double":
             assert rep.errors["un"] <= 1e-9 and rep.errors["ur"] <= 1e-9
         assert rep.steps == len(run_config(cfg))
+
+
+@needs_cc
+def test_double_is_bit_identical_where_the_generic_network_path_runs(tmp_path):
+    """h != 3 and learn-then-act use Python's sum() semantics (compensated from CPython 3.12 on):
+    a naive sum would differ by ~1e-15, so exact zero here pins the operation order (Python and
+    the C share the machine's libm)."""
+    cfg = cfg_of(network={"hidden": 6, "init": "random", "order": "learn-then-act", "learning_rate": 0.3})
+    generate_c(cfg, tmp_path / "m")
+    rep = verify_c(tmp_path / "m", bench_steps=None)
+    assert rep.errors["wheels"] == 0.0 and rep.errors["weights"] == 0.0, "\n".join(rep.lines())
 
 
 @needs_cc

@@ -64,7 +64,7 @@ class VerifyReport:
         for g, v in self.errors.items():
             mark = "" if g not in ("wheels", "weights") else ("  ok" if v <= self.tolerance else "  FAIL")
             out.append(f"  {g:16s} {kind} {v:.3e} (tolerance {self.tolerance:g}){mark}")
-        out.append(f"  {'guard':16s} fired at steps {self.guard_c or 'none'} in C, {self.guard_python or 'none'} in Python"
+        out.append(f"  {'guard':16s} fired at {_steps(self.guard_c)} in C, {_steps(self.guard_python)} in Python"
                    + ("  ok" if self.guard_c == self.guard_python else "  FAIL"))
         code = ("unknown (no `size`)" if self.code is None else
                 f"{self.code['text']} B code, {self.code['data']} B data, {self.code['bss']} B bss at -Os")
@@ -77,6 +77,13 @@ class VerifyReport:
                        "with the configuration the module was exported from (DIR/config.toml)?")
         out.append("PASS" if self.passed else "FAIL: the C module does not reproduce the Python run")
         return out
+
+
+def _steps(ks: list) -> str:
+    if not ks:
+        return "no step"
+    shown = ", ".join(str(k) for k in ks[:5])
+    return f"{len(ks)} step{'s' if len(ks) > 1 else ''} ({shown}{', ...' if len(ks) > 5 else ''})"
 
 
 def load_log(path) -> dict[str, np.ndarray]:

@@ -6,7 +6,7 @@
  *                           the four wheel speeds, u_r (3), u_n (3) and the cost
  *   harness bench N R < IN  R runs of N steps cycling through IN (re-initialised at each start
  *                           of IN); prints the best run's nanoseconds per mecanum_ctrl_step
- *                           (CPU time, clock()) and the count of non-zero returns
+ *                           (CPU time, clock()), the count of non-zero returns and a checksum
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -122,7 +122,7 @@ int main(int argc, char **argv)
             if (rep == 0 || ns < best)
                 best = ns;
         }
-        printf("%.3f %d\n", best, j);
+        printf("%.3f %d %g\n", best, j, (double)sink);
         free(in);
     }
     free(steps);
