@@ -5,7 +5,9 @@ the same error model and heading wrap, the same gain schedule, the same forward 
 back-propagation step (naive left-to-right sums where ``FastNetwork._train_step3`` has them,
 Python's ``sum()`` semantics where the generic path and ``forward`` use it), the same guard,
 the same inverse kinematics and saturation. Constants are written with ``repr`` so each
-double literal is the very double the Python used.
+double literal is the very double the Python used. What the guard leaves on the wheels:
+docs/decisions.md#c-export-guard; float builds: #c-export-float; the initial weights written
+beside the module: #c-export-initial-weights.
 """
 
 from __future__ import annotations

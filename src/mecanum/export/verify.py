@@ -210,11 +210,14 @@ def verify_c(module_dir, log=None, cfg: Config | None = None, bench_steps: int |
     from ..config import load_config
     from ..controllers.network import param_names
 
+    from .generator import check_exportable
+
     module_dir = Path(module_dir)
     _module_files(module_dir)
     if cfg is None:
         cfg_path = module_dir / "config.toml"
         cfg = load_config(cfg_path if cfg_path.is_file() else None)
+    check_exportable(cfg)
     h = cfg.network.hidden
     names = param_names(h)
     if log is None:
