@@ -283,3 +283,25 @@ def test_verify_a_mecanum_run_folder(tmp_path, capsys):
     assert main(["verify-c", str(gen), "--log", str(run / "log.csv"), "--bench-steps", "0"]) == 0
     text = capsys.readouterr().out
     assert "(+ weights.csv)" in text and "PASS" in text
+
+
+@needs_cc
+def test_pose_fault_steps_are_left_out_of_the_replay(tmp_path):
+    """With simulation.on_bad_pose = "hold" the simulator skips the controller on a bad pose."""
+    cfg = cfg_of()
+    res = run_config(cfg)
+    log = tmp_path / "log.csv"
+    res.to_csv(log)
+    with open(log, newline="") as fh:
+        rows = list(csv.reader(fh))
+    header = rows[0]
+    fault = header.index("pose_fault")
+    extra = list(rows[6])  # a held step: zero wheels, fault flagged, the controller's last values
+    extra[fault] = "1.0"
+    for c in ("w_fl", "w_fr", "w_rl", "w_rr"):
+        extra[header.index(c)] = "0.0"
+    with open(log, "w", newline="") as fh:
+        csv.writer(fh).writerows(rows[:6] + [extra] + rows[6:])
+    generate_c(cfg, tmp_path / "m")
+    rep = verify_c(tmp_path / "m", log=log, bench_steps=None)
+    assert rep.skipped == 1 and rep.passed and rep.steps == len(res)

@@ -6,7 +6,8 @@ step: the wheel speeds (``w_fl..w_rr``) and the parameters before the step (``W1
 plus ``ur*``, ``un*``, ``cost`` and ``guard`` when the log has them. Tolerances
 (docs/decisions.md#c-export-tolerance): max abs difference <= 1e-9 in double; in float,
 <= 1e-4 relative to the largest magnitude of the column over the run.
-The replay assumes the controller saw the logged pose (a run without sensor noise).
+The replay assumes the controller saw the logged pose (a run without sensor noise); steps
+the simulator held on a bad pose (``pose_fault = 1``) never reached the controller and are left out.
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ class VerifyReport:
     log: str = ""
     bench_steps: int = 0
     start_mismatch: bool = False
+    skipped: int = 0  # pose-fault steps of the log (the controller was not called), left out
 
     @property
     def passed(self) -> bool:
@@ -60,7 +62,9 @@ class VerifyReport:
     def lines(self) -> list[str]:
         """The human summary printed by the CLI."""
         kind = "max abs diff" if self.real == "double" else "max relative diff"
-        out = [f"replayed {self.steps} steps of {self.log} through the C controller ({self.real}, {self.compiler})"]
+        out = [f"replayed {self.steps} steps of {self.log} through the C controller ({self.real}, {self.compiler})"
+               + (f"; left out {self.skipped} pose-fault steps (the controller was not called)" if self.skipped
+                  else "")]
         for g, v in self.errors.items():
             mark = "" if g not in ("wheels", "weights") else ("  ok" if v <= self.tolerance else "  FAIL")
             out.append(f"  {g:16s} {kind} {v:.3e} (tolerance {self.tolerance:g}){mark}")
@@ -242,7 +246,16 @@ def verify_c(module_dir, log=None, cfg: Config | None = None, bench_steps: int |
     if missing:
         raise ConfigError(f"--log: {log_name} lacks columns {', '.join(missing[:5])}"
                           + (" (a log of the nn controller with network.hidden = %d is needed)" % h))
+    skipped = 0
+    if "pose_fault" in cols:
+        # steps where the simulator held the wheels on a bad pose never reached the controller
+        keep = cols["pose_fault"] == 0
+        skipped = int(np.count_nonzero(~keep))
+        if skipped:
+            cols = {c: v[keep] for c, v in cols.items()}
     steps = np.column_stack([cols[c] for c in STEP_COLUMNS])
+    if len(steps) == 0:
+        raise ConfigError(f"--log: {log_name} has no step that reached the controller")
     cc = cc or require_compiler()
     with tempfile.TemporaryDirectory(prefix="mecanum-verify-") as tmp:
         exe = build_harness(module_dir, tmp, ("-O2",), cc)
@@ -256,7 +269,8 @@ def verify_c(module_dir, log=None, cfg: Config | None = None, bench_steps: int |
         size = code_size(obj)
         ns = bench_ns(exe, steps, bench_steps) if bench_steps else None
     rep = VerifyReport(real=real, steps=len(steps), tolerance=TOLERANCE[real], sizeof_ctrl=sizeof_ctrl, code=size,
-                       ns_per_step=ns, compiler=Path(cc[0]).name, log=log_name, bench_steps=bench_steps or 0)
+                       ns_per_step=ns, compiler=Path(cc[0]).name, log=log_name, bench_steps=bench_steps or 0,
+                       skipped=skipped)
     rep.errors["wheels"] = _diff(out["wheels"], np.column_stack([cols[c] for c in WHEEL_COLUMNS]), real)
     logged_w = np.column_stack([cols[c] for c in names])
     rep.start_mismatch = _diff(out["params"][:1], logged_w[:1], real) > rep.tolerance
