@@ -86,3 +86,24 @@ def staged_output(out):
             os.replace(f, out / f.name)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+
+
+def read_csv_table(path, field: str) -> tuple[list[str], list[list[str]]]:
+    """A CSV file's header and non-empty data rows (as strings); bad files raise ConfigError.
+
+    ``field`` names the option or configuration field the file came from, for the message
+    (``--log: runs/x/log.csv has no data rows``). Files are read as data only.
+    """
+    import csv
+
+    p = Path(path)
+    try:
+        with p.open(newline="", encoding="utf-8") as fh:
+            rows = [r for r in csv.reader(fh) if r]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{field}: cannot read {p} ({getattr(exc, 'strerror', None) or exc})") from None
+    except csv.Error as exc:
+        raise ConfigError(f"{field}: {p} is not a valid CSV file ({exc})") from None
+    if len(rows) < 2:
+        raise ConfigError(f"{field}: {p} has no data rows")
+    return rows[0], rows[1:]

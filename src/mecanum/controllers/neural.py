@@ -15,7 +15,6 @@ the event is logged (column ``guard``).
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
@@ -31,21 +30,18 @@ __all__ = ["NeuralController", "read_weights_csv"]
 
 def read_weights_csv(path, hidden: int = 3) -> list[float]:
     """The last row's parameters of a ``weights.csv`` (columns step, W1_.., b1_.., W2_.., b2_..)."""
+    from ..io import read_csv_table
+
     p = Path(path)
     names = param_names(hidden)
-    try:
-        with p.open(newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as exc:
-        raise ConfigError(f"network.weights_file: cannot read {p} ({exc.strerror or exc})") from None
-    if len(rows) < 2:
-        raise ConfigError(f"network.weights_file: {p} has no data rows")
-    header = rows[0]
+    header, rows = read_csv_table(p, "network.weights_file")
     missing = [n for n in names if n not in header]
     if missing:
         raise ConfigError(f"network.weights_file: {p} lacks columns {', '.join(missing[:4])} "
                           f"(is it for hidden = {hidden}?)")
     last = rows[-1]
+    if len(last) != len(header):
+        raise ConfigError(f"network.weights_file: {p} last row has {len(last)} values for {len(header)} columns")
     try:
         vals = [float(last[header.index(n)]) for n in names]
     except (ValueError, IndexError):

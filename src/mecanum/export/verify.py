@@ -12,7 +12,6 @@ the simulator held on a bad pose (``pose_fault = 1``) never reached the controll
 
 from __future__ import annotations
 
-import csv
 import subprocess
 import tempfile
 from dataclasses import dataclass, field
@@ -92,17 +91,12 @@ def _steps(ks: list) -> str:
 
 def load_log(path) -> dict[str, np.ndarray]:
     """A run's log.csv as ``{column: float array}``."""
+    from ..io import read_csv_table
+
     p = Path(path)
+    header, rows = read_csv_table(p, "--log")
     try:
-        with p.open(newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as exc:
-        raise ConfigError(f"--log: cannot read {p} ({exc.strerror or exc})") from None
-    if len(rows) < 2:
-        raise ConfigError(f"--log: {p} has no data rows")
-    header = rows[0]
-    try:
-        data = np.array([[float(v) for v in r] for r in rows[1:] if r], dtype=float)
+        data = np.array([[float(v) for v in r] for r in rows], dtype=float)
     except ValueError:
         raise ConfigError(f"--log: {p} holds a value that is not a number") from None
     if data.ndim != 2 or data.shape[1] != len(header):
