@@ -75,16 +75,22 @@ def _unpack(p: np.ndarray, h: int):
 
 
 def network_outputs(params, x: np.ndarray, hidden: int = 3) -> np.ndarray:
-    """u_n for every row of x (M, 3) with flat parameters ``params``; returns (M, 3)."""
+    """u_n for every row of x (M, 3) with flat parameters ``params``; returns (M, 3).
+
+    Products are written as elementwise sums, not BLAS matrix products: a threaded BLAS may
+    sum in a different order from run to run, and `mecanum run` promises byte-identical
+    metrics (docs/decisions.md#offline-training).
+    """
     W1, b1, W2, b2 = _unpack(np.asarray(params, dtype=float), hidden)
-    return sigmoid(x @ W1.T + b1) @ W2.T + b2
+    a = sigmoid((x[:, None, :] * W1[None, :, :]).sum(axis=2) + b1)
+    return (a[:, None, :] * W2[None, :, :]).sum(axis=2) + b2
 
 
 def _jacobian(params, x, hidden):
     """d u_n / d params for every sample: (M*3, 7h+3), rows ordered sample-major like the residual."""
     h = hidden
     W1, b1, W2, b2 = _unpack(params, h)
-    a = sigmoid(x @ W1.T + b1)  # (M, h)
+    a = sigmoid((x[:, None, :] * W1[None, :, :]).sum(axis=2) + b1)  # (M, h), no BLAS (see network_outputs)
     da = a * (1 - a)
     m = len(x)
     J = np.zeros((m, 3, 7 * h + 3))
@@ -133,9 +139,9 @@ def fit(data: Dataset, hidden: int = 3, heldout: float = 0.2, seed: int = 0, ini
 
     p0 = init_scale * rng.standard_normal(7 * hidden + 3)
     norm = 1.0 / math.sqrt(yt.size)
-    root = math.sqrt(ridge) * np.eye(len(p0))
-    sol = least_squares(lambda p: np.concatenate([norm * (network_outputs(p, xt, hidden) - yt).ravel(), root @ p]),
-                        p0, jac=lambda p: np.vstack([norm * _jacobian(p, xt, hidden), root]), method="lm",
+    root = math.sqrt(ridge)
+    sol = least_squares(lambda p: np.concatenate([norm * (network_outputs(p, xt, hidden) - yt).ravel(), root * p]),
+                        p0, jac=lambda p: np.vstack([norm * _jacobian(p, xt, hidden), root * np.eye(len(p))]), method="lm",
                         max_nfev=max_evals)
     p = sol.x
 
