@@ -22,7 +22,7 @@ from typing import Any
 
 __all__ = [
     "ConfigError", "Config", "RobotConfig", "TrajectoryConfig", "ControllerConfig", "NetworkConfig",
-    "SimulationConfig", "load_config", "config_from_dict", "to_toml", "markdown_table", "iter_fields",
+    "SimulationConfig", "PidConfig", "HolonomicConfig", "MpcConfig", "load_config", "config_from_dict", "to_toml", "markdown_table", "iter_fields",
 ]
 
 
@@ -154,6 +154,64 @@ class NetworkConfig:
 
 
 @dataclass(frozen=True)
+class PidConfig:
+    """``[pid]``: the time-varying-gain PID baseline (the paper's ref. [4]; docs/decisions.md#tv-pid)."""
+
+    schedule: str = spec("error", "str", "-",
+                         "Proportional gain schedule: `error` (K_p,i = kp_i + kp_slope_i |e_i|, capped at kp_max) "
+                         "or `constant` (K_p,i = kp_i).", choices=("constant", "error"))
+    kp: list = spec([2.0, 2.0, 2.0], "floats3", "1/s", "Proportional base gains on e_xR, e_yR, e_phi.",
+                    lo=0, hi=1000, lo_open=True)
+    kp_slope: list = spec([20.0, 20.0, 20.0], "floats3", "1/(s m), 1/(s m), 1/(s rad)",
+                          "Error slopes of the `error` schedule.", lo=0, hi=1e5)
+    kp_max: float = spec(8.0, "float", "1/s", "Cap on every scheduled proportional gain (keeps K_p dt < 1).",
+                         lo=0, hi=1000, lo_open=True)
+    ki: list = spec([0.5, 0.5, 0.5], "floats3", "1/s^2", "Integral gains on e_xR, e_yR, e_phi.", lo=0, hi=1000)
+    kd: list = spec([0.05, 0.05, 0.05], "floats3", "-", "Derivative gains on the filtered error rate.",
+                    lo=0, hi=100)
+    derivative_tau: float = spec(0.2, "float", "s", "Time constant of the first-order filter on the error rate.",
+                                 lo=0, hi=10)
+    integral_limit: list = spec([0.05, 0.05, 0.1], "floats3", "m s, m s, rad s",
+                                "Anti-windup clamp on each integral state |int e_i dt|.", lo=0, hi=1e3,
+                                lo_open=True)
+
+
+@dataclass(frozen=True)
+class HolonomicConfig:
+    """``[holonomic]``: world-frame PID on x, y, heading plus velocity feed-forward (WPILib style)."""
+
+    kp_xy: float = spec(3.0, "float", "1/s", "Proportional gain of the x and y controllers.", lo=0, hi=1000)
+    ki_xy: float = spec(0.0, "float", "1/s^2", "Integral gain of the x and y controllers.", lo=0, hi=1000)
+    kd_xy: float = spec(0.0, "float", "-", "Derivative gain of the x and y controllers.", lo=0, hi=100)
+    kp_heading: float = spec(3.0, "float", "1/s", "Proportional gain of the heading controller.", lo=0, hi=1000)
+    ki_heading: float = spec(0.0, "float", "1/s^2", "Integral gain of the heading controller.", lo=0, hi=1000)
+    kd_heading: float = spec(0.0, "float", "-", "Derivative gain of the heading controller.", lo=0, hi=100)
+    integral_limit: float = spec(0.1, "float", "m s or rad s", "Clamp on each integral state |int e dt|.",
+                                 lo=0, hi=1e3, lo_open=True)
+    feedforward: bool = spec(True, "bool", "-", "Add the reference velocity (V_d along phi_d, Omega_d).")
+
+
+@dataclass(frozen=True)
+class MpcConfig:
+    """``[mpc]``: linear time-varying MPC on the kinematic error model, solved by OSQP (extra `mpc`)."""
+
+    horizon: int = spec(10, "int", "steps", "Prediction horizon H in control steps.", lo=1, hi=200)
+    q: list = spec([10.0, 10.0, 1.0], "floats3", "1/m^2, 1/m^2, 1/rad^2",
+                   "State weights on e_xR, e_yR, e_phi.", lo=0, hi=1e8)
+    r: list = spec([0.1, 0.1, 0.02], "floats3", "s^2/m^2, s^2/m^2, s^2/rad^2",
+                   "Input weights on the correction u = [V_d, 0, Omega_d] - command.", lo=0, hi=1e8,
+                   lo_open=True)
+    terminal_weight: float = spec(5.0, "float", "-", "Terminal state weight as a multiple of q.", lo=0, hi=1e6)
+    max_wheel_speed: float = spec(50.0, "float", "rad/s",
+                                  "Wheel-speed constraint |J q| <= limit when robot.max_wheel_speed is unset "
+                                  "(robot.max_wheel_speed wins when set).", lo=0, hi=1e4, lo_open=True)
+    eps_abs: float = spec(1e-4, "float", "-", "OSQP absolute tolerance.", lo=0, hi=1, lo_open=True)
+    eps_rel: float = spec(1e-4, "float", "-", "OSQP relative tolerance.", lo=0, hi=1, lo_open=True)
+    max_iter: int = spec(400, "int", "-", "OSQP iteration limit per step.", lo=1, hi=1_000_000)
+    warm_start: bool = spec(True, "bool", "-", "Warm-start each solve from the previous plan shifted by one step.")
+
+
+@dataclass(frozen=True)
 class SimulationConfig:
     """``[simulation]``: start, plant and integration."""
 
@@ -176,6 +234,9 @@ class Config:
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     network: NetworkConfig = field(default_factory=NetworkConfig)
+    pid: PidConfig = field(default_factory=PidConfig)
+    holonomic: HolonomicConfig = field(default_factory=HolonomicConfig)
+    mpc: MpcConfig = field(default_factory=MpcConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
 
     def replace(self, **changes) -> "Config":

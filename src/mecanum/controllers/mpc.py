@@ -1,0 +1,267 @@
+"""Linear time-varying MPC on the kinematic error model, one OSQP solve per control step.
+
+Model (the same linearisation as :mod:`mecanum.controllers.pid`): the robot-frame error
+e = [e_xR, e_yR, e_phi] and the correction u = [V_d, 0, Omega_d] - q (q the commanded body
+twist) obey, about the desired motion, de/dt = A(t) e + u with
+A(t) = [[0, Omega_d, 0], [-Omega_d, 0, V_d], [0, 0, 0]]. Discretised at dt (forward Euler,
+docs/decisions.md#mpc-model): e_(j+1) = (I + dt A_j) e_j + dt u_j, A_j from the reference
+sample k + j (the whole trajectory is read at reset; past its end the last sample holds).
+
+QP over z = [e_1 .. e_H, u_0 .. u_(H-1)] (sparse form, 6H variables):
+
+    minimise   sum_(j=1..H-1) e_j' Q e_j + w_T e_H' Q e_H + sum_(j=0..H-1) u_j' R u_j
+    subject to e_1 - dt u_0 = (I + dt A_0) e_0,   e_(j+1) - (I + dt A_j) e_j - dt u_j = 0,
+               J q_dR,j - w_max <= J u_j <= J q_dR,j + w_max     (|J q_j| <= w_max per wheel)
+
+w_max is robot.max_wheel_speed when set, else ``mpc.max_wheel_speed``. The solver object is
+set up once per (robot, dt, horizon, limit) and every step only updated in place: the 3(H-1)
+time-varying entries of the constraint matrix (``update(Ax=, Ax_idx=)``) and the bounds
+(``update(l=, u=)``); P and q do not change. Each solve is warm-started from the previous
+primal and dual solution shifted by one stage. The command is q_0 = q_dR,0 - u_0; should
+the solver stop short (status not solved), the previous plan's next input is used, and the
+final command is scaled (all wheels together, as the robot does) into the limit so OSQP's
+tolerance never shows up as an over-limit wheel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import register
+from .reference import tracking_errors
+
+__all__ = ["MPCController", "import_osqp"]
+
+
+def import_osqp():
+    """The ``osqp`` module, or a ConfigError saying how to install it."""
+    from ..config import ConfigError
+
+    try:
+        import osqp
+    except ImportError as exc:
+        raise ConfigError("controller.type: 'mpc' needs the OSQP solver: pip install 'mecanum[mpc]' "
+                          f"({exc})") from None
+    return osqp
+
+
+def _csc_position(m, row: int, col: int) -> int:
+    """Index into ``m.data`` of entry (row, col) of a canonical CSC matrix."""
+    start, end = m.indptr[col], m.indptr[col + 1]
+    pos = start + int(np.searchsorted(m.indices[start:end], row))
+    if pos >= end or m.indices[pos] != row:  # pragma: no cover - a programming error
+        raise AssertionError(f"entry ({row}, {col}) not in the sparsity pattern")
+    return pos
+
+
+class MPCController:
+    """LTV-MPC tracking controller (module docstring).
+
+    Parameters
+    ----------
+    horizon : int
+        Prediction horizon H (steps).
+    q : 3 floats
+        State weights on e_xR, e_yR (1/m^2) and e_phi (1/rad^2).
+    r : 3 floats
+        Input weights on the correction u (s^2/m^2, s^2/m^2, s^2/rad^2), all > 0.
+    terminal_weight : float
+        Weight of the last predicted state as a multiple of q.
+    max_wheel_speed : float
+        Wheel-speed limit (rad/s) used when the robot has none.
+    eps_abs, eps_rel, max_iter : OSQP tolerances and iteration limit.
+    warm_start : bool
+        Warm-start every solve from the shifted previous solution.
+    """
+
+    name = "mpc"
+    log_columns = ("qp_status", "qp_iter", "qp_fallback", "qp_peak_wheel")
+
+    def __init__(self, horizon=10, q=(10.0, 10.0, 1.0), r=(0.1, 0.1, 0.02), terminal_weight=5.0,
+                 max_wheel_speed=50.0, eps_abs=1e-4, eps_rel=1e-4, max_iter=400, warm_start=True):
+        self.osqp = import_osqp()
+        self.H = int(horizon)
+        self.q = np.asarray(q, dtype=float)
+        self.r = np.asarray(r, dtype=float)
+        self.wT = float(terminal_weight)
+        self.default_limit = float(max_wheel_speed)
+        self.eps_abs, self.eps_rel, self.max_iter = float(eps_abs), float(eps_rel), int(max_iter)
+        self.warm = bool(warm_start)
+        self.fast = True  # False: go through OSQP's public Python API only (for comparison)
+        self._key = None
+        self.prob = None
+        self.builds = 0  # how many times the QP was set up (once per robot/dt/horizon/limit)
+        self.fallbacks = 0
+        self._last = (0.0, 0.0, 0.0, 0.0)
+
+    # --- the QP, built once -------------------------------------------------------------
+    def _settings(self) -> dict:
+        major = int(str(getattr(self.osqp, "__version__", "1")).split(".")[0] or 1)
+        # termination checked every 5 iterations (OSQP's default 25 is most of a warm-started solve)
+        s = {"verbose": False, "eps_abs": self.eps_abs, "eps_rel": self.eps_rel, "max_iter": self.max_iter,
+             "check_termination": 5}
+        if major >= 1:
+            s.update(warm_starting=self.warm, polishing=False)
+        else:
+            s.update(warm_start=self.warm, polish=False)
+        return s
+
+    def _build(self, jac: np.ndarray, dt: float, limit: float) -> None:
+        import scipy.sparse as sp
+
+        H = self.H
+        nx = 3 * H  # states e_1..e_H, then inputs u_0..u_(H-1)
+        n = 6 * H
+        wq = np.tile(self.q, H)
+        wq[-3:] *= self.wT
+        P = sp.diags(np.concatenate([wq, np.tile(self.r, H)])).tocsc()
+        rows, cols, vals = [], [], []
+
+        def put(r, c, v):
+            rows.append(r), cols.append(c), vals.append(v)
+
+        for j in range(H):
+            for i in range(3):
+                put(3 * j + i, 3 * j + i, 1.0)  # e_(j+1)
+                put(3 * j + i, nx + 3 * j + i, -dt)  # -dt u_j
+            if j >= 1:  # -(I + dt A_j) e_j; the A_j entries get placeholders so they stay in the pattern
+                c0 = 3 * (j - 1)
+                for i in range(3):
+                    put(3 * j + i, c0 + i, -1.0)
+                put(3 * j, c0 + 1, 1.0)
+                put(3 * j + 1, c0, 1.0)
+                put(3 * j + 1, c0 + 2, 1.0)
+        for j in range(H):  # J u_j
+            for w in range(4):
+                for i in range(3):
+                    if jac[w, i] != 0.0:
+                        put(3 * H + 4 * j + w, nx + 3 * j + i, float(jac[w, i]))
+        A = sp.coo_matrix((vals, (rows, cols)), shape=(7 * H, n)).tocsc()
+        A.sum_duplicates()
+        A.sort_indices()
+        idx = []
+        for j in range(1, H):
+            c0 = 3 * (j - 1)
+            idx += [_csc_position(A, 3 * j, c0 + 1), _csc_position(A, 3 * j + 1, c0),
+                    _csc_position(A, 3 * j + 1, c0 + 2)]
+        self._ax_idx = np.asarray(idx, dtype=np.int64)
+        self._wheel_mask = np.concatenate([np.zeros(3 * H), np.ones(4 * H)])
+        self.prob = self.osqp.OSQP()
+        self.prob.setup(P, np.zeros(n), A, -np.ones(7 * H), np.ones(7 * H), **self._settings())
+        try:
+            import inspect
+
+            raise_kw = "raise_error" in inspect.signature(self.prob.solve).parameters
+        except (TypeError, ValueError):  # pragma: no cover - a C-level signature
+            raise_kw = False
+        self._solve = (lambda: self.prob.solve(raise_error=False)) if raise_kw else self.prob.solve
+        # OSQP >= 1.0's Python wrapper spends ~30 us per step building result namespaces and
+        # caches for derivatives; its extension object does the same work without them
+        # (docs/decisions.md#mpc-fast-path). Used when present, the public API otherwise.
+        raw = getattr(self.prob, "_solver", None)
+        self._raw = raw if all(hasattr(raw, a) for a in ("solve", "update_data_vec", "update_data_mat", "info",
+                                                           "solution", "warm_start")) else None
+        self._ok = {1, 2}  # solved, solved inaccurate (the same codes in OSQP 0.6 and 1.x)
+        self.builds += 1
+
+    def reset(self, trajectory, robot) -> None:
+        """Read the trajectory's V_d, Omega_d, set the QP up if the robot/dt/limit changed."""
+        jac = robot.jacobian()
+        dt = float(trajectory.dt)
+        limit = float(robot.max_wheel_speed) if robot.max_wheel_speed is not None else self.default_limit
+        key = (dt, limit, jac.tobytes())
+        if key != self._key:
+            self._build(jac, dt, limit)
+            self._key = key
+        self.dt, self.limit, self.jac = dt, limit, jac
+        self._jrows = [tuple(float(v) for v in row) for row in jac]  # plain floats for the per-step check
+        H = self.H
+        v = np.concatenate([trajectory.v, np.full(H, trajectory.v[-1])])
+        w = np.concatenate([trajectory.omega, np.full(H, trajectory.omega[-1])])
+        self._dv, self._dw = dt * v, dt * w
+        n = len(trajectory.v)  # one row per step k of everything the QP's data take from the reference
+        win = np.arange(n)[:, None] + np.arange(H)[None, :]  # sample k + j
+        ax = np.empty((n, 3 * (H - 1)))
+        ax[:, 0::3] = -self._dw[win[:, 1:]]
+        ax[:, 1::3] = self._dw[win[:, 1:]]
+        ax[:, 2::3] = -self._dv[win[:, 1:]]
+        self._ax_rows = ax
+        jq = v[:, None] * jac[:, 0] + w[:, None] * jac[:, 2]  # J q_dR at every sample, (N+1+H, 4)
+        bounds = np.zeros((n, 7 * H))
+        bounds[:, 3 * H:] = jq[win].reshape(n, 4 * H)
+        self._lo_rows, self._hi_rows = bounds - self._wheel_mask * limit, bounds + self._wheel_mask * limit
+        self._x = None  # previous primal and dual solution
+        self._y = None
+        self.fallbacks = 0
+        self._last = (0.0, 0.0, 0.0, 0.0)
+
+    # --- one step -----------------------------------------------------------------------
+    def command(self, k, t, pose, ref):
+        """Body twist (m/s, m/s, rad/s): q_dR - u_0 of the QP at the measured pose."""
+        _, _, e2, e0, e1 = tracking_errors(pose, ref)
+        H = self.H
+        dv, dw = self._dv[k], self._dw[k]
+        ax = self._ax_rows[k]  # [-dt W_j, dt W_j, -dt V_j] for j = 1..H-1
+        lo, hi = self._lo_rows[k].copy(), self._hi_rows[k].copy()
+        b0 = e0 + dw * e1  # (I + dt A_0) e_0
+        b1 = e1 - dw * e0 + dv * e2
+        lo[0] = hi[0] = b0
+        lo[1] = hi[1] = b1
+        lo[2] = hi[2] = e2
+        raw = self._raw if self.fast else None
+        prob = raw if raw is not None else self.prob
+        if raw is not None:
+            raw.update_data_vec(q=None, l=lo, u=hi)
+            if self._ax_idx.size:
+                raw.update_data_mat(P_x=None, P_i=None, A_x=ax, A_i=self._ax_idx)
+        elif self._ax_idx.size:
+            prob.update(Ax=ax, Ax_idx=self._ax_idx, l=lo, u=hi)
+        else:
+            prob.update(l=lo, u=hi)
+        if self.warm and self._x is not None:
+            x, y = self._x, self._y
+            xs = np.concatenate([x[3:3 * H], x[3 * H - 3:3 * H], x[3 * H + 3:], x[-3:]])
+            ys = np.concatenate([y[3:3 * H], y[3 * H - 3:3 * H], y[3 * H + 4:], y[-4:]])
+            prob.warm_start(xs, ys)
+        if raw is not None:
+            raw.solve()
+            info, sol = raw.info, raw.solution
+        else:
+            res = self._solve()
+            info, sol = res.info, res
+        status = int(info.status_val)
+        fallback = 0
+        if status in self._ok:
+            self._x, self._y = np.array(sol.x), np.array(sol.y)
+            u = self._x[3 * H:3 * H + 3]
+        elif self._x is not None and H > 1:  # the previous plan's next input
+            u = self._x[3 * H + 3:3 * H + 6]
+            fallback = 1
+        else:
+            u = np.zeros(3)
+            fallback = 1
+        self.fallbacks += fallback
+        vd, omd = ref[3], ref[4]
+        vx, vy, om = vd - float(u[0]), -float(u[1]), omd - float(u[2])
+        peak = 0.0
+        for a, b, c in self._jrows:
+            w = abs(a * vx + b * vy + c * om)
+            if w > peak:
+                peak = w
+        if peak > self.limit:
+            s = self.limit / peak
+            vx, vy, om = vx * s, vy * s, om * s
+        self._last = (float(status), float(info.iter), float(fallback), peak)
+        return vx, vy, om
+
+    def log_values(self) -> tuple:
+        return self._last
+
+
+def _from_config(cfg):
+    m = cfg.mpc
+    return MPCController(m.horizon, m.q, m.r, m.terminal_weight, m.max_wheel_speed, m.eps_abs, m.eps_rel,
+                         m.max_iter, m.warm_start)
+
+
+register("mpc", _from_config, "linear time-varying MPC on the error model, OSQP every step (extra 'mpc'; [mpc])")
