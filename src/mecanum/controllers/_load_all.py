@@ -1,4 +1,3 @@
 """Importing this module registers every built-in controller (each module registers itself)."""
 
-from . import feedforward, neural, reference  # noqa: F401
-from . import holonomic, mpc, nn_variants, pid  # noqa: F401  (baselines; mpc imports osqp lazily)
+from . import feedforward, reference, neural, nn_variants, pid, holonomic, mpc  # noqa: F401  (mpc: osqp lazily)

@@ -14,7 +14,8 @@ QP over z = [e_1 .. e_H, u_0 .. u_(H-1)] (sparse form, 6H variables):
                J q_dR,j - w_max <= J u_j <= J q_dR,j + w_max     (|J q_j| <= w_max per wheel)
 
 w_max is robot.max_wheel_speed when set, else ``mpc.max_wheel_speed``. The solver object is
-set up once per (robot, dt, horizon, limit) and every step only updated in place: the 3(H-1)
+set up once per run (in ``reset``, so two runs are bit-identical) and every step only updated
+in place: the 3(H-1)
 time-varying entries of the constraint matrix (``update(Ax=, Ax_idx=)``) and the bounds
 (``update(l=, u=)``); P and q do not change. Each solve is warm-started from the previous
 primal and dual solution shifted by one stage. The command is q_0 = q_dR,0 - u_0; should
@@ -88,9 +89,8 @@ class MPCController:
         self.eps_abs, self.eps_rel, self.max_iter = float(eps_abs), float(eps_rel), int(max_iter)
         self.warm = bool(warm_start)
         self.fast = True  # False: go through OSQP's public Python API only (for comparison)
-        self._key = None
         self.prob = None
-        self.builds = 0  # how many times the QP was set up (once per robot/dt/horizon/limit)
+        self.builds = 0  # how many times the QP was set up: once per run (reset), never per step
         self.fallbacks = 0
         self._last = (0.0, 0.0, 0.0, 0.0)
 
@@ -165,14 +165,11 @@ class MPCController:
         self.builds += 1
 
     def reset(self, trajectory, robot) -> None:
-        """Read the trajectory's V_d, Omega_d, set the QP up if the robot/dt/limit changed."""
+        """Set the QP up for this robot, dt and limit; read the trajectory's V_d and Omega_d."""
         jac = robot.jacobian()
         dt = float(trajectory.dt)
         limit = float(robot.max_wheel_speed) if robot.max_wheel_speed is not None else self.default_limit
-        key = (dt, limit, jac.tobytes())
-        if key != self._key:
-            self._build(jac, dt, limit)
-            self._key = key
+        self._build(jac, dt, limit)  # once per run: every step only updates it (and runs stay reproducible)
         self.dt, self.limit, self.jac = dt, limit, jac
         self._jrows = [tuple(float(v) for v in row) for row in jac]  # plain floats for the per-step check
         H = self.H

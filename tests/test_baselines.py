@@ -1,0 +1,205 @@
+"""The baseline controllers: convergence, MPC wheel limits, configuration, and each law's details."""
+
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from mecanum.config import ConfigError, config_from_dict
+from mecanum.controllers import HolonomicController, TVPIDController, create, names
+from mecanum.experiment import build_controller
+from mecanum.paths import get
+from mecanum.plants.kinematic import KinematicPlant
+from mecanum.robot import Robot
+from mecanum.simulate import Simulation
+from mecanum.trajectory import make_trajectory
+
+FEEDBACK = ["reference", "nn", "nn_random", "nn_learn_first", "pid", "holonomic", "mpc"]
+OFFSET = (0.2, -0.15, math.radians(15.0))
+
+
+def _needs(name):
+    if name == "mpc":
+        pytest.importorskip("osqp", reason="the MPC needs the 'mpc' extra (osqp)")
+
+
+@pytest.fixture(scope="module")
+def circle():
+    return make_trajectory(get("circle"), "paper", 0.3, 0.1)
+
+
+def _run(traj, ctrl, robot=None, start=None, seed=0):
+    robot = robot or Robot()
+    if start is None:
+        start = (traj.x[0] + OFFSET[0], traj.y[0] + OFFSET[1], traj.phi[0] + OFFSET[2])
+    return Simulation(traj, ctrl, KinematicPlant(robot), robot, start).run(seed)
+
+
+def _cmd_wheels(res, robot):
+    q = np.column_stack([res["vx_cmd"], res["vy_cmd"], res["omega_cmd"]])
+    return q @ robot.jacobian().T
+
+
+def test_every_baseline_is_registered():
+    assert set(FEEDBACK) | {"feedforward"} <= set(names())
+
+
+@pytest.mark.parametrize("name", FEEDBACK)
+def test_converges_from_offset_on_circle(circle, name):
+    _needs(name)
+    res = _run(circle, create(name, config_from_dict({})))
+    pos = np.hypot(res["ex"], res["ey"])
+    half = len(pos) // 2
+    assert pos[0] == pytest.approx(0.25, abs=1e-9)  # the offset really is applied
+    assert pos[half:].max() < 5e-3, f"{name}: max position error over the second half {pos[half:].max():.4f} m"
+    assert pos[-1] < 1e-3
+    assert np.abs(res["ephi"][half:]).max() < math.radians(0.5)
+
+
+def test_feedforward_alone_does_not_converge(circle):
+    """The convergence test above can fail: without feedback the offset stays."""
+    res = _run(circle, create("feedforward", config_from_dict({})))
+    assert np.hypot(res["ex"], res["ey"])[-1] > 0.1
+
+
+# --- the MPC ------------------------------------------------------------------------------
+@pytest.fixture
+def osqp():
+    return pytest.importorskip("osqp", reason="the MPC needs the 'mpc' extra (osqp)")
+
+
+@pytest.mark.parametrize("where", ["robot", "mpc"])
+def test_mpc_respects_wheel_speed_limit_every_step(osqp, where):
+    """A faster circle needs ~17 rad/s; the limit is 12 rad/s; the QP (not just the final scaling) obeys it."""
+    traj = make_trajectory(get("circle"), "paper", 0.5, 0.1)
+    limit = 12.0
+    fields = {"robot": {"max_wheel_speed": limit}} if where == "robot" else {"mpc": {"max_wheel_speed": limit}}
+    cfg = config_from_dict(fields)
+    robot = Robot(max_wheel_speed=limit if where == "robot" else None)
+    demand = np.abs(np.column_stack([traj.v, 0 * traj.v, traj.omega]) @ robot.jacobian().T).max()
+    assert demand > limit * 1.3  # the path asks for more than the limit
+    res = _run(traj, build_controller(cfg, "mpc"), robot)
+    w = np.abs(_cmd_wheels(res, robot)).max(axis=1)
+    assert np.all(w <= limit * (1 + 1e-9)), f"step {int(np.argmax(w))}: {w.max():.4f} rad/s > {limit}"
+    assert np.all(res["qp_peak_wheel"] <= limit * 1.01)  # the QP solution itself, before the final scaling
+    assert np.mean(w > limit * 0.98) > 0.5  # and the limit is actually active most of the run
+    assert res["qp_fallback"].sum() == 0
+
+
+def test_mpc_qp_built_once_per_run_and_reproducible(osqp, circle):
+    ctrl = create("mpc", config_from_dict({}))
+    r1 = _run(circle, ctrl)
+    assert ctrl.builds == 1  # set up in reset; the 210 steps only updated it in place
+    r2 = _run(circle, ctrl)
+    assert ctrl.builds == 2
+    assert np.array_equal(r1.data, r2.data)  # nothing of the first run is left in the solver
+    assert np.array_equal(r1.data, _run(circle, create("mpc", config_from_dict({}))).data)
+
+
+def test_mpc_fast_path_matches_public_api(osqp, circle):
+    a = create("mpc", config_from_dict({}))
+    b = create("mpc", config_from_dict({}))
+    b.fast = False
+    ra, rb = _run(circle, a), _run(circle, b)
+    cols = ["vx_cmd", "vy_cmd", "omega_cmd"]
+    assert np.allclose(np.column_stack([ra[c] for c in cols]), np.column_stack([rb[c] for c in cols]), atol=1e-9)
+
+
+def test_mpc_zero_error_gives_feedforward(osqp, circle):
+    ctrl = create("mpc", config_from_dict({}))
+    ctrl.reset(circle, Robot())
+    ref = circle.references()[5]
+    vx, vy, om = ctrl.command(5, 0.5, ref[:3], ref)
+    assert (vx, vy, om) == pytest.approx((ref[3], 0.0, ref[4]), abs=1e-4)
+
+
+def test_mpc_horizon_and_warm_start_options(osqp, circle):
+    for fields in ({"mpc": {"horizon": 1}}, {"mpc": {"horizon": 25, "warm_start": False}}):
+        res = _run(circle, build_controller(config_from_dict(fields), "mpc"))
+        assert np.hypot(res["ex"], res["ey"])[-1] < 1e-3, fields
+
+
+def test_mpc_without_osqp_is_a_config_error(monkeypatch):
+    monkeypatch.setitem(sys.modules, "osqp", None)  # makes `import osqp` raise ImportError
+    with pytest.raises(ConfigError, match=r"controller\.type: 'mpc' needs the OSQP solver.*mecanum\[mpc\]"):
+        create("mpc", config_from_dict({}))
+
+
+# --- configuration -------------------------------------------------------------------------
+@pytest.mark.parametrize("fields, message", [
+    ({"mpc": {"horizon": 0}}, r"^mpc\.horizon: must be in \[1, 200\] steps \(got 0\)"),
+    ({"mpc": {"horizon": 2.5}}, r"^mpc\.horizon: must be an integer"),
+    ({"mpc": {"r": [0.1, 0.0, 0.1]}}, r"^mpc\.r\[1\]: must be in \(0, "),
+    ({"mpc": {"max_wheel_speed": -1}}, r"^mpc\.max_wheel_speed: must be in \(0, "),
+    ({"pid": {"kp": [1.0, -1.0, 1.0]}}, r"^pid\.kp\[1\]: must be in \(0, "),
+    ({"pid": {"schedule": "time"}}, r"^pid\.schedule: must be one of constant, error"),
+    ({"pid": {"integral_limit": [0.1, 0.1]}}, r"^pid\.integral_limit: must be a list of 3 numbers"),
+    ({"holonomic": {"kp_xy": "fast"}}, r"^holonomic\.kp_xy: must be a number"),
+    ({"holonomic": {"feedforward": 1}}, r"^holonomic\.feedforward: must be true or false"),
+    ({"holonomic": {"kp_x": 1.0}}, r"^holonomic\.kp_x: unknown key; did you mean 'kp_xy'"),
+])
+def test_config_errors_name_the_field(fields, message):
+    with pytest.raises(ConfigError, match=message):
+        config_from_dict(fields)
+
+
+def test_controllers_take_their_sections():
+    cfg = config_from_dict({"pid": {"kp": [1.0, 2.0, 3.0], "schedule": "constant"},
+                            "holonomic": {"kp_xy": 4.0, "kp_heading": 5.0},
+                            "network": {"learning_rate": 0.5, "seed": 7}})
+    pid = build_controller(cfg, "pid")
+    assert pid.kp == (1.0, 2.0, 3.0) and pid.kp_slope == (0.0, 0.0, 0.0)
+    hol = build_controller(cfg, "holonomic")
+    assert hol.gxy[0] == 4.0 and hol.gth[0] == 5.0
+    rnd, first = build_controller(cfg, "nn_random"), build_controller(cfg, "nn_learn_first")
+    assert rnd.net.learning_rate == first.net.learning_rate == 0.5  # other [network] fields kept
+    assert rnd.name == "nn_random" and first.name == "nn_learn_first"
+    assert first.learn_first and not rnd.learn_first
+    assert all(v == 0.0 for v in first.initial) and any(v != 0.0 for v in rnd.initial)
+    again = build_controller(cfg, "nn_random")
+    other = build_controller(config_from_dict({"network": {"seed": 8}}), "nn_random")
+    assert again.initial == rnd.initial != other.initial  # seeded
+
+
+# --- the PID and the holonomic law in detail ----------------------------------------------
+def test_pid_gain_schedule_and_linear_decoupling():
+    pid = TVPIDController(kp=(1.0, 2.0, 3.0), kp_slope=(10.0, 10.0, 10.0), kp_max=2.5, ki=(0, 0, 0),
+                          kd=(0, 0, 0), derivative_tau=0.0)
+    pid.reset(None, None)
+    ref = (0.0, 0.0, 0.0, 0.3, 0.4)
+    vx, vy, om = pid.command(0, 0.0, (-0.05, 0.0, 0.0), ref)  # e_xR = 0.05 only
+    k = pid.log_values()[:3]
+    assert k == pytest.approx((1.5, 2.0, 2.5))  # 1 + 10*0.05; 2 + 0; min(3 + 0, 2.5)
+    # q = q_dR + A e + K_p e with A e = [Omega_d e_y, -Omega_d e_x + V_d e_phi, 0]
+    assert (vx, vy, om) == pytest.approx((0.3 + 1.5 * 0.05, -0.4 * 0.05, 0.4))
+
+
+def test_pid_integral_clamped_and_conditional_under_saturation(circle):
+    robot = Robot(max_wheel_speed=20.0)
+    pid = create("pid", config_from_dict({}))
+    res = _run(circle, pid, robot, start=(circle.x[0] + 0.5, circle.y[0] - 0.4, circle.phi[0] + 0.5))
+    lim = config_from_dict({}).pid.integral_limit
+    for i, c in enumerate(("int_ex", "int_ey", "int_ephi")):
+        assert np.abs(res[c]).max() <= lim[i] + 1e-12
+    aw = res["antiwindup"] == 1
+    assert aw.sum() > 0  # the large offset saturates the wheels at first
+    # while held, no integral grew in magnitude
+    ints = np.column_stack([res["int_ex"], res["int_ey"], res["int_ephi"]])
+    prev = np.vstack([np.zeros(3), ints[:-1]])
+    sat = np.abs(_cmd_wheels(res, robot)).max(axis=1) > 20.0
+    assert np.all(np.abs(ints[sat]) <= np.abs(prev[sat]) + 1e-12)
+    assert np.hypot(res["ex"], res["ey"])[-1] < 2e-3
+
+
+def test_holonomic_rotates_world_feedback_into_robot_frame():
+    hol = HolonomicController(kp_xy=2.0, kp_heading=1.0)
+    hol.reset(None, None)
+    ref = (1.0, 0.0, 0.0, 0.3, 0.1)
+    # on the reference: pure feed-forward
+    assert hol.command(0, 0.0, (1.0, 0.0, 0.0), ref) == pytest.approx((0.3, 0.0, 0.1))
+    # robot heading +90 deg, 0.1 m behind in world x, heading error -90 deg
+    hol.reset(None, None)
+    vx, vy, om = hol.command(0, 0.0, (0.9, 0.0, math.pi / 2), ref)
+    vxw = 0.3 + 2.0 * 0.1  # world x velocity; robot frame: x_R = world +y... so it is -y_R
+    assert (vx, vy, om) == pytest.approx((0.0, -vxw, 0.1 + 1.0 * (-math.pi / 2)))
