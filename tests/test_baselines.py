@@ -177,19 +177,27 @@ def test_pid_gain_schedule_and_linear_decoupling():
 
 def test_pid_integral_clamped_and_conditional_under_saturation(circle):
     robot = Robot(max_wheel_speed=20.0)
-    pid = create("pid", config_from_dict({}))
-    res = _run(circle, pid, robot, start=(circle.x[0] + 0.5, circle.y[0] - 0.4, circle.phi[0] + 0.5))
-    lim = config_from_dict({}).pid.integral_limit
-    for i, c in enumerate(("int_ex", "int_ey", "int_ephi")):
-        assert np.abs(res[c]).max() <= lim[i] + 1e-12
-    aw = res["antiwindup"] == 1
-    assert aw.sum() > 0  # the large offset saturates the wheels at first
-    # while held, no integral grew in magnitude
+    cfg = config_from_dict({"pid": {"i_zone": [10.0, 10.0, 10.0]}})  # no integral separation here
+    start = (circle.x[0] + 0.5, circle.y[0] - 0.4, circle.phi[0] + 0.5)
+    res = _run(circle, create("pid", cfg), robot, start=start)
+    lim = cfg.pid.integral_limit
     ints = np.column_stack([res["int_ex"], res["int_ey"], res["int_ephi"]])
+    assert np.all(np.abs(ints) <= np.asarray(lim) + 1e-12)
+    assert (res["antiwindup"] == 1).sum() > 0  # the large offset saturates the wheels at first
     prev = np.vstack([np.zeros(3), ints[:-1]])
     sat = np.abs(_cmd_wheels(res, robot)).max(axis=1) > 20.0
-    assert np.all(np.abs(ints[sat]) <= np.abs(prev[sat]) + 1e-12)
+    assert sat.sum() > 0 and np.all(np.abs(ints[sat]) <= np.abs(prev[sat]) + 1e-12)  # held while saturated
     assert np.hypot(res["ex"], res["ey"])[-1] < 2e-3
+
+
+def test_pid_integral_zone(circle):
+    cfg = config_from_dict({})
+    res = _run(circle, create("pid", cfg), start=(circle.x[0] + 0.5, circle.y[0] - 0.4, circle.phi[0] + 0.5))
+    errs = np.column_stack([res["exr"], res["eyr"], res["ephir"]])
+    ints = np.column_stack([res["int_ex"], res["int_ey"], res["int_ephi"]])
+    outside = np.abs(errs) >= np.asarray(cfg.pid.i_zone)
+    assert outside.any() and (~outside).any()
+    assert np.all(ints[outside] == 0.0) and np.any(ints[~outside] != 0.0)
 
 
 def test_holonomic_rotates_world_feedback_into_robot_frame():

@@ -22,7 +22,8 @@ from typing import Any
 
 __all__ = [
     "ConfigError", "Config", "RobotConfig", "TrajectoryConfig", "ControllerConfig", "NetworkConfig",
-    "SimulationConfig", "PidConfig", "HolonomicConfig", "MpcConfig", "load_config", "config_from_dict", "to_toml", "markdown_table", "iter_fields",
+    "SimulationConfig", "PidConfig", "HolonomicConfig", "MpcConfig", "load_config", "config_from_dict", "to_toml",
+    "markdown_table", "iter_fields",
 ]
 
 
@@ -174,6 +175,9 @@ class PidConfig:
     integral_limit: list = spec([0.05, 0.05, 0.1], "floats3", "m s, m s, rad s",
                                 "Anti-windup clamp on each integral state |int e_i dt|.", lo=0, hi=1e3,
                                 lo_open=True)
+    i_zone: list = spec([0.02, 0.02, 0.05], "floats3", "m, m, rad",
+                        "Integral separation: an integral is reset and held at 0 while |e_i| >= i_zone_i.",
+                        lo=0, hi=1e3, lo_open=True)
 
 
 @dataclass(frozen=True)

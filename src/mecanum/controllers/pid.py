@@ -16,10 +16,12 @@ The PID cancels the time-varying coupling A(t) e and closes three decoupled loop
     q = [V_d, 0, Omega_d] + A(t) e + K_p(e) e + K_i int e dt + K_d de/dt
 
 so the linear closed loop is (1 + K_d) de_i/dt = -K_p,i e_i - K_i,i int e_i, stable for any
-positive gains. K_p,i = min(kp_i + kp_slope_i |e_i|, kp_max) (``error`` schedule) or kp_i.
+positive gains. K_p,i = min(kp_i + kp_slope_i |e_i|, kp_max) (``error`` schedule) or kp_i;
+K_i,i = ki_i while |e_i| < i_zone_i and 0 outside (the integral is then reset, as WPILib's
+iZone does), so the integral acts on the small persistent error, not the transient.
 The rate de/dt is the backward difference of the measured error through a first-order
-filter (time constant ``derivative_tau``). Anti-windup: each integral state is clamped to
-``integral_limit``, and while the command would saturate the wheels (robot.max_wheel_speed)
+filter (time constant ``derivative_tau``). Anti-windup: the zone above; each integral state
+is clamped to ``integral_limit``; and while the command would saturate the wheels (robot.max_wheel_speed)
 an integral does not grow in magnitude (conditional integration).
 """
 
@@ -49,6 +51,8 @@ class TVPIDController:
         Filter time constant of the error rate (s); 0 = raw backward difference.
     integral_limit : 3 floats
         Clamp on |int e_i dt| (m s, m s, rad s).
+    i_zone : 3 floats
+        Integral separation: while |e_i| >= i_zone_i (m, m, rad) that integral is held at zero.
     schedule : {"error", "constant"}
         Whether K_p depends on the error.
     """
@@ -57,7 +61,8 @@ class TVPIDController:
     log_columns = ("kp1", "kp2", "kp3", "int_ex", "int_ey", "int_ephi", "antiwindup")
 
     def __init__(self, kp=(2.0, 2.0, 2.0), kp_slope=(20.0, 20.0, 20.0), kp_max=8.0, ki=(0.5, 0.5, 0.5),
-                 kd=(0.05, 0.05, 0.05), derivative_tau=0.2, integral_limit=(0.05, 0.05, 0.1), schedule="error"):
+                 kd=(0.05, 0.05, 0.05), derivative_tau=0.2, integral_limit=(0.05, 0.05, 0.1), schedule="error",
+                 i_zone=(0.02, 0.02, 0.05)):
         self.kp = tuple(float(v) for v in kp)
         self.kp_slope = tuple(float(v) for v in kp_slope) if schedule == "error" else (0.0, 0.0, 0.0)
         self.kp_max = float(kp_max)
@@ -65,6 +70,7 @@ class TVPIDController:
         self.kd = tuple(float(v) for v in kd)
         self.tau = float(derivative_tau)
         self.ilim = tuple(float(v) for v in integral_limit)
+        self.izone = tuple(float(v) for v in i_zone)
         self.dt = 0.1
         self.robot = None
         self._beta = self.tau / (self.tau + self.dt)
@@ -110,9 +116,10 @@ class TVPIDController:
         k2 = min(kp[2] + ks[2] * abs(e2), km)
         o0, o1, o2 = self.integral
         lim = self.ilim
-        i0 = max(-lim[0], min(lim[0], o0 + e0 * dt))
-        i1 = max(-lim[1], min(lim[1], o1 + e1 * dt))
-        i2 = max(-lim[2], min(lim[2], o2 + e2 * dt))
+        iz = self.izone  # integral separation: outside its zone an integral is reset (WPILib's iZone)
+        i0 = max(-lim[0], min(lim[0], o0 + e0 * dt)) if abs(e0) < iz[0] else 0.0
+        i1 = max(-lim[1], min(lim[1], o1 + e1 * dt)) if abs(e1) < iz[1] else 0.0
+        i2 = max(-lim[2], min(lim[2], o2 + e2 * dt)) if abs(e2) < iz[2] else 0.0
         ki, kd = self.ki, self.kd
         # q = q_dR + A(t) e + PID: the first terms cancel the linearised coupling
         px = vd + omd * e1 + k0 * e0 + kd[0] * r0
@@ -141,7 +148,8 @@ class TVPIDController:
 
 def _from_config(cfg):
     p = cfg.pid
-    return TVPIDController(p.kp, p.kp_slope, p.kp_max, p.ki, p.kd, p.derivative_tau, p.integral_limit, p.schedule)
+    return TVPIDController(p.kp, p.kp_slope, p.kp_max, p.ki, p.kd, p.derivative_tau, p.integral_limit, p.schedule,
+                           p.i_zone)
 
 
 register("pid", _from_config, "time-varying-gain PID on the linearised error model (ref. [4]; [pid])")
