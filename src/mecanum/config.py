@@ -112,7 +112,9 @@ class TrajectoryConfig:
 class ControllerConfig:
     """``[controller]``: which controller drives the robot, and the reference law's gains."""
 
-    type: str = spec("nn", "str", "-", "Controller: `nn` (the paper's network), `reference` or `feedforward`.")
+    type: str = spec("nn", "str", "-", "Controller: `nn` (the paper's network), `reference`, `feedforward`, or a "
+                                         "baseline: `nn_random`, `nn_learn_first`, `pid`, `holonomic`, `mpc` "
+                                         "(docs/controllers.md).")
     schedule: str = spec("error", "str", "-",
                          "Reference-law gain schedule: `constant` (K_i = a_i), `error` (K_i = a_i + b_i |e_i|) "
                          "or `speed` (K_i = a_i + c_v V_d + c_w |Omega_d|); docs/decisions.md#gains.",
@@ -238,16 +240,18 @@ class Config:
     ----------
     robot, trajectory, controller, network, simulation :
         The section objects (RobotConfig, ...), each defaulting to the paper's values.
+    pid, holonomic, mpc :
+        The baseline controllers' sections (PidConfig, HolonomicConfig, MpcConfig; docs/controllers.md).
     """
 
     robot: RobotConfig = field(default_factory=RobotConfig)
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     network: NetworkConfig = field(default_factory=NetworkConfig)
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
     pid: PidConfig = field(default_factory=PidConfig)
     holonomic: HolonomicConfig = field(default_factory=HolonomicConfig)
     mpc: MpcConfig = field(default_factory=MpcConfig)
-    simulation: SimulationConfig = field(default_factory=SimulationConfig)
 
     def replace(self, **changes) -> "Config":
         """A copy with fields changed, keyed ``"section.field"`` (validated like a file)."""
