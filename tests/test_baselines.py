@@ -211,3 +211,11 @@ def test_holonomic_rotates_world_feedback_into_robot_frame():
     vx, vy, om = hol.command(0, 0.0, (0.9, 0.0, math.pi / 2), ref)
     vxw = 0.3 + 2.0 * 0.1  # world x velocity; robot frame: x_R = world +y... so it is -y_R
     assert (vx, vy, om) == pytest.approx((0.0, -vxw, 0.1 + 1.0 * (-math.pi / 2)))
+
+
+def test_mpc_solver_stopping_short_falls_back_within_limits(osqp, circle):
+    cfg = config_from_dict({"mpc": {"max_iter": 1, "eps_abs": 1e-9, "eps_rel": 1e-9, "max_wheel_speed": 15.0}})
+    res = _run(circle, build_controller(cfg, "mpc"))
+    assert res["qp_fallback"].sum() == len(res)  # never solved: the previous plan (or u = 0) every step
+    assert np.all(np.isfinite(res.data))
+    assert np.all(np.abs(_cmd_wheels(res, Robot())) <= 15.0 * (1 + 1e-9))

@@ -96,15 +96,9 @@ class MPCController:
 
     # --- the QP, built once -------------------------------------------------------------
     def _settings(self) -> dict:
-        major = int(str(getattr(self.osqp, "__version__", "1")).split(".")[0] or 1)
         # termination checked every 5 iterations (OSQP's default 25 is most of a warm-started solve)
-        s = {"verbose": False, "eps_abs": self.eps_abs, "eps_rel": self.eps_rel, "max_iter": self.max_iter,
-             "check_termination": 5}
-        if major >= 1:
-            s.update(warm_starting=self.warm, polishing=False)
-        else:
-            s.update(warm_start=self.warm, polish=False)
-        return s
+        return {"verbose": False, "eps_abs": self.eps_abs, "eps_rel": self.eps_rel, "max_iter": self.max_iter,
+                "check_termination": 5, "warm_starting": self.warm, "polishing": False}
 
     def _build(self, jac: np.ndarray, dt: float, limit: float) -> None:
         import scipy.sparse as sp
@@ -148,20 +142,13 @@ class MPCController:
         self._wheel_mask = np.concatenate([np.zeros(3 * H), np.ones(4 * H)])
         self.prob = self.osqp.OSQP()
         self.prob.setup(P, np.zeros(n), A, -np.ones(7 * H), np.ones(7 * H), **self._settings())
-        try:
-            import inspect
-
-            raise_kw = "raise_error" in inspect.signature(self.prob.solve).parameters
-        except (TypeError, ValueError):  # pragma: no cover - a C-level signature
-            raise_kw = False
-        self._solve = (lambda: self.prob.solve(raise_error=False)) if raise_kw else self.prob.solve
-        # OSQP >= 1.0's Python wrapper spends ~30 us per step building result namespaces and
+        # OSQP's Python wrapper spends ~30 us per step building result namespaces and
         # caches for derivatives; its extension object does the same work without them
         # (docs/decisions.md#mpc-fast-path). Used when present, the public API otherwise.
         raw = getattr(self.prob, "_solver", None)
         self._raw = raw if all(hasattr(raw, a) for a in ("solve", "update_data_vec", "update_data_mat", "info",
                                                            "solution", "warm_start")) else None
-        self._ok = {1, 2}  # solved, solved inaccurate (the same codes in OSQP 0.6 and 1.x)
+        self._ok = {1, 2}  # OSQP_SOLVED, OSQP_SOLVED_INACCURATE
         self.builds += 1
 
     def reset(self, trajectory, robot) -> None:
@@ -224,7 +211,7 @@ class MPCController:
             raw.solve()
             info, sol = raw.info, raw.solution
         else:
-            res = self._solve()
+            res = self.prob.solve(raise_error=False)
             info, sol = res.info, res
         status = int(info.status_val)
         fallback = 0
