@@ -202,11 +202,12 @@ class MPCController:
             prob.update(Ax=ax, Ax_idx=self._ax_idx, l=lo, u=hi)
         else:
             prob.update(l=lo, u=hi)
-        if self.warm and self._x is not None:
+        if self._x is not None:  # the previous plan shifted by one stage
             x, y = self._x, self._y
             xs = np.concatenate([x[3:3 * H], x[3 * H - 3:3 * H], x[3 * H + 3:], x[-3:]])
             ys = np.concatenate([y[3:3 * H], y[3 * H - 3:3 * H], y[3 * H + 4:], y[-4:]])
-            prob.warm_start(xs, ys)
+            if self.warm:
+                prob.warm_start(xs, ys)
         if raw is not None:
             raw.solve()
             info, sol = raw.info, raw.solution
@@ -218,8 +219,9 @@ class MPCController:
         if status in self._ok:
             self._x, self._y = np.array(sol.x), np.array(sol.y)
             u = self._x[3 * H:3 * H + 3]
-        elif self._x is not None and H > 1:  # the previous plan's next input
-            u = self._x[3 * H + 3:3 * H + 6]
+        elif self._x is not None:  # the previous plan's next input; the plan moves on a stage
+            u = xs[3 * H:3 * H + 3]
+            self._x, self._y = xs, ys
             fallback = 1
         else:
             u = np.zeros(3)
