@@ -83,8 +83,9 @@ def run_config(cfg: Config, controller: str | None = None, trajectory=None, time
 
     robot = build_robot(cfg)
     traj = trajectory if trajectory is not None else build_trajectory(cfg)
-    sim = Simulation(traj, build_controller(cfg, controller), build_plant(cfg, robot), robot,
-                     cfg.simulation.initial_pose, time_controller=time_controller)
+    s = cfg.simulation
+    sim = Simulation(traj, build_controller(cfg, controller), build_plant(cfg, robot), robot, s.initial_pose,
+                     time_controller=time_controller, on_bad_pose=s.on_bad_pose, max_pose_jump=s.max_pose_jump)
     return sim.run(cfg.simulation.seed)
 
 
@@ -110,7 +111,7 @@ def pretrain(cfg: Config, trajectory=None):
     """
     from .training import collect_dataset, fit
 
-    data = collect_dataset(cfg, seed=cfg.simulation.seed)
+    data = collect_dataset(cfg, seed=cfg.simulation.seed)  # 8 offset runs + nominal, docs/decisions.md
     return fit(data, cfg.network.hidden, seed=cfg.simulation.seed)
 
 
@@ -134,7 +135,7 @@ def comparison(cfg: Config, trajectory=None, pretrained=None) -> list[tuple[str,
 
     def nn(params, lr):
         return NeuralController(n.hidden, lr, params, ReferenceController(make_schedule(cfg.controller)),
-                                n.input_frame, n.order, "fallback", n.weight_bound)
+                                n.input_frame, n.order, "fallback", n.weight_bound, n.output_bound)
 
     rows = [("nn: zero start, online learning", sim(nn(None, n.learning_rate or 1.0))),
             ("nn: zero start, frozen", sim(nn(None, 0.0)))]
