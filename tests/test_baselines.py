@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from mecanum.config import ConfigError, config_from_dict
-from mecanum.controllers import HolonomicController, TVPIDController, create, names
+from mecanum.controllers import HolonomicController, MPCController, TVPIDController, create, names
 from mecanum.experiment import build_controller
 from mecanum.paths import get
 from mecanum.plants.kinematic import KinematicPlant
@@ -142,6 +142,18 @@ def test_mpc_without_osqp_is_a_config_error(monkeypatch):
 def test_config_errors_name_the_field(fields, message):
     with pytest.raises(ConfigError, match=message):
         config_from_dict(fields)
+
+
+@pytest.mark.parametrize("build, message", [
+    (lambda: TVPIDController(kp=(1.0, -1.0, 1.0)), r"^pid\.kp\[1\]: must be in \(0, "),
+    (lambda: TVPIDController(schedule="speed"), r"^pid\.schedule: must be one of"),
+    (lambda: HolonomicController(kp_xy=float("nan")), r"^holonomic\.kp_xy: must be in"),
+    (lambda: MPCController(horizon=0), r"^mpc\.horizon: must be in \[1, 200\]"),
+    (lambda: MPCController(r=(0.1, 0.1)), r"^mpc\.r: must be a list of 3 numbers"),
+])
+def test_api_arguments_checked_like_config(build, message):
+    with pytest.raises(ConfigError, match=message):
+        build()
 
 
 def test_controllers_take_their_sections():

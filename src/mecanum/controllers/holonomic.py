@@ -46,6 +46,13 @@ class HolonomicController:
 
     def __init__(self, kp_xy=3.0, ki_xy=0.0, kd_xy=0.0, kp_heading=3.0, ki_heading=0.0, kd_heading=0.0,
                  integral_limit=0.1, feedforward=True):
+        from ..config import check  # the same rules as a [holonomic] table in a file
+
+        kp_xy, ki_xy, kd_xy = (check(f"holonomic.{n}_xy", v) for n, v in (("kp", kp_xy), ("ki", ki_xy), ("kd", kd_xy)))
+        kp_heading, ki_heading, kd_heading = (check(f"holonomic.{n}_heading", v) for n, v in
+                                              (("kp", kp_heading), ("ki", ki_heading), ("kd", kd_heading)))
+        integral_limit = check("holonomic.integral_limit", integral_limit)
+        feedforward = check("holonomic.feedforward", feedforward)
         self.gxy = (float(kp_xy), float(ki_xy), float(kd_xy))
         self.gth = (float(kp_heading), float(ki_heading), float(kd_heading))
         self.ilim = float(integral_limit)

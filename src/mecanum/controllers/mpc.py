@@ -80,6 +80,13 @@ class MPCController:
 
     def __init__(self, horizon=10, q=(10.0, 10.0, 1.0), r=(0.1, 0.1, 0.02), terminal_weight=5.0,
                  max_wheel_speed=50.0, eps_abs=1e-4, eps_rel=1e-4, max_iter=400, warm_start=True):
+        from ..config import check  # the same rules as an [mpc] table in a file
+
+        horizon, terminal_weight = check("mpc.horizon", horizon), check("mpc.terminal_weight", terminal_weight)
+        q, r = check("mpc.q", list(q)), check("mpc.r", list(r))
+        max_wheel_speed = check("mpc.max_wheel_speed", max_wheel_speed)
+        eps_abs, eps_rel = check("mpc.eps_abs", eps_abs), check("mpc.eps_rel", eps_rel)
+        max_iter, warm_start = check("mpc.max_iter", max_iter), check("mpc.warm_start", warm_start)
         self.osqp = import_osqp()
         self.H = int(horizon)
         self.q = np.asarray(q, dtype=float)

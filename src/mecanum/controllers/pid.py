@@ -63,6 +63,13 @@ class TVPIDController:
     def __init__(self, kp=(2.0, 2.0, 2.0), kp_slope=(20.0, 20.0, 20.0), kp_max=8.0, ki=(0.5, 0.5, 0.5),
                  kd=(0.05, 0.05, 0.05), derivative_tau=0.2, integral_limit=(0.05, 0.05, 0.1), schedule="error",
                  i_zone=(0.02, 0.02, 0.05)):
+        from ..config import check  # the same rules as a [pid] table in a file
+
+        kp, kp_slope, ki, kd = (check(f"pid.{n}", list(v)) for n, v in
+                                (("kp", kp), ("kp_slope", kp_slope), ("ki", ki), ("kd", kd)))
+        kp_max, derivative_tau = check("pid.kp_max", kp_max), check("pid.derivative_tau", derivative_tau)
+        integral_limit, i_zone = check("pid.integral_limit", list(integral_limit)), check("pid.i_zone", list(i_zone))
+        schedule = check("pid.schedule", schedule)
         self.kp = tuple(float(v) for v in kp)
         self.kp_slope = tuple(float(v) for v in kp_slope) if schedule == "error" else (0.0, 0.0, 0.0)
         self.kp_max = float(kp_max)
