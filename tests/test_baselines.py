@@ -150,6 +150,8 @@ def test_config_errors_name_the_field(fields, message):
     (lambda: HolonomicController(kp_xy=float("nan")), r"^holonomic\.kp_xy: must be in"),
     (lambda: MPCController(horizon=0), r"^mpc\.horizon: must be in \[1, 200\]"),
     (lambda: MPCController(r=(0.1, 0.1)), r"^mpc\.r: must be a list of 3 numbers"),
+    (lambda: MPCController(q=1.0), r"^mpc\.q: must be a list of 3 numbers"),
+    (lambda: TVPIDController(ki=np.array([1.0, 1.0, -1.0])), r"^pid\.ki\[2\]: must be in \[0, "),
 ])
 def test_api_arguments_checked_like_config(build, message):
     with pytest.raises(ConfigError, match=message):

@@ -34,6 +34,11 @@ from .reference import tracking_errors
 __all__ = ["MPCController", "import_osqp"]
 
 
+def _seq(v):
+    """A tuple or numpy array as a list, for :func:`mecanum.config.check`; anything else as given."""
+    return list(v) if isinstance(v, (list, tuple)) or hasattr(v, "tolist") else v
+
+
 def import_osqp():
     """The ``osqp`` module, or a ConfigError saying how to install it."""
     from ..config import ConfigError
@@ -83,7 +88,7 @@ class MPCController:
         from ..config import check  # the same rules as an [mpc] table in a file
 
         horizon, terminal_weight = check("mpc.horizon", horizon), check("mpc.terminal_weight", terminal_weight)
-        q, r = check("mpc.q", list(q)), check("mpc.r", list(r))
+        q, r = check("mpc.q", _seq(q)), check("mpc.r", _seq(r))
         max_wheel_speed = check("mpc.max_wheel_speed", max_wheel_speed)
         eps_abs, eps_rel = check("mpc.eps_abs", eps_abs), check("mpc.eps_rel", eps_rel)
         max_iter, warm_start = check("mpc.max_iter", max_iter), check("mpc.warm_start", warm_start)

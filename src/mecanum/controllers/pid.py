@@ -34,6 +34,11 @@ from .reference import tracking_errors
 __all__ = ["TVPIDController"]
 
 
+def _seq(v):
+    """A tuple or numpy array as a list, for :func:`mecanum.config.check`; anything else as given."""
+    return list(v) if isinstance(v, (list, tuple)) or hasattr(v, "tolist") else v
+
+
 class TVPIDController:
     """PID with error-scheduled proportional gains on the robot-frame error (module docstring).
 
@@ -65,10 +70,10 @@ class TVPIDController:
                  i_zone=(0.02, 0.02, 0.05)):
         from ..config import check  # the same rules as a [pid] table in a file
 
-        kp, kp_slope, ki, kd = (check(f"pid.{n}", list(v)) for n, v in
+        kp, kp_slope, ki, kd = (check(f"pid.{n}", _seq(v)) for n, v in
                                 (("kp", kp), ("kp_slope", kp_slope), ("ki", ki), ("kd", kd)))
         kp_max, derivative_tau = check("pid.kp_max", kp_max), check("pid.derivative_tau", derivative_tau)
-        integral_limit, i_zone = check("pid.integral_limit", list(integral_limit)), check("pid.i_zone", list(i_zone))
+        integral_limit, i_zone = check("pid.integral_limit", _seq(integral_limit)), check("pid.i_zone", _seq(i_zone))
         schedule = check("pid.schedule", schedule)
         self.kp = tuple(float(v) for v in kp)
         self.kp_slope = tuple(float(v) for v in kp_slope) if schedule == "error" else (0.0, 0.0, 0.0)
