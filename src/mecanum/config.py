@@ -22,8 +22,8 @@ from typing import Any
 
 __all__ = [
     "ConfigError", "Config", "RobotConfig", "TrajectoryConfig", "ControllerConfig", "NetworkConfig",
-    "SimulationConfig", "PhysicsConfig", "load_config", "config_from_dict", "to_toml", "markdown_table",
-    "iter_fields",
+    "SimulationConfig", "PidConfig", "HolonomicConfig", "MpcConfig", "PhysicsConfig", "load_config",
+    "config_from_dict", "to_toml", "markdown_table", "iter_fields",
 ]
 
 
@@ -112,7 +112,9 @@ class TrajectoryConfig:
 class ControllerConfig:
     """``[controller]``: which controller drives the robot, and the reference law's gains."""
 
-    type: str = spec("nn", "str", "-", "Controller: `nn` (the paper's network), `reference` or `feedforward`.")
+    type: str = spec("nn", "str", "-", "Controller: `nn` (the paper's network), `reference`, `feedforward`, or a "
+                                         "baseline: `nn_random`, `nn_learn_first`, `pid`, `holonomic`, `mpc` "
+                                         "(docs/controllers.md).")
     schedule: str = spec("error", "str", "-",
                          "Reference-law gain schedule: `constant` (K_i = a_i), `error` (K_i = a_i + b_i |e_i|) "
                          "or `speed` (K_i = a_i + c_v V_d + c_w |Omega_d|); docs/decisions.md#gains.",
@@ -158,6 +160,67 @@ class NetworkConfig:
 
 
 @dataclass(frozen=True)
+class PidConfig:
+    """``[pid]``: the time-varying-gain PID baseline (the paper's ref. [4]; docs/decisions.md#tv-pid)."""
+
+    schedule: str = spec("error", "str", "-",
+                         "Proportional gain schedule: `error` (K_p,i = kp_i + kp_slope_i |e_i|, capped at kp_max) "
+                         "or `constant` (K_p,i = kp_i).", choices=("constant", "error"))
+    kp: list = spec([2.0, 2.0, 2.0], "floats3", "1/s", "Proportional base gains on e_xR, e_yR, e_phi.",
+                    lo=0, hi=1000, lo_open=True)
+    kp_slope: list = spec([20.0, 20.0, 20.0], "floats3", "1/(s m), 1/(s m), 1/(s rad)",
+                          "Error slopes of the `error` schedule.", lo=0, hi=1e5)
+    kp_max: float = spec(8.0, "float", "1/s", "Cap on every scheduled proportional gain (keeps K_p dt < 1).",
+                         lo=0, hi=1000, lo_open=True)
+    ki: list = spec([0.5, 0.5, 0.5], "floats3", "1/s^2", "Integral gains on e_xR, e_yR, e_phi.", lo=0, hi=1000)
+    kd: list = spec([0.05, 0.05, 0.05], "floats3", "-", "Derivative gains on the filtered error rate.",
+                    lo=0, hi=100)
+    derivative_tau: float = spec(0.2, "float", "s", "Time constant of the first-order filter on the error rate.",
+                                 lo=0, hi=10)
+    integral_limit: list = spec([0.05, 0.05, 0.1], "floats3", "m s, m s, rad s",
+                                "Anti-windup clamp on each integral state |int e_i dt|.", lo=0, hi=1e3,
+                                lo_open=True)
+    i_zone: list = spec([0.02, 0.02, 0.05], "floats3", "m, m, rad",
+                        "Integral separation: an integral is reset and held at 0 while |e_i| >= i_zone_i.",
+                        lo=0, hi=1e3, lo_open=True)
+
+
+@dataclass(frozen=True)
+class HolonomicConfig:
+    """``[holonomic]``: world-frame PID on x, y, heading plus velocity feed-forward (WPILib style)."""
+
+    kp_xy: float = spec(3.0, "float", "1/s", "Proportional gain of the x and y controllers.", lo=0, hi=1000)
+    ki_xy: float = spec(0.0, "float", "1/s^2", "Integral gain of the x and y controllers.", lo=0, hi=1000)
+    kd_xy: float = spec(0.0, "float", "-", "Derivative gain of the x and y controllers.", lo=0, hi=100)
+    kp_heading: float = spec(3.0, "float", "1/s", "Proportional gain of the heading controller.", lo=0, hi=1000)
+    ki_heading: float = spec(0.0, "float", "1/s^2", "Integral gain of the heading controller.", lo=0, hi=1000)
+    kd_heading: float = spec(0.0, "float", "-", "Derivative gain of the heading controller.", lo=0, hi=100)
+    integral_limit: float = spec(0.1, "float", "m s or rad s", "Clamp on each integral state |int e dt|.",
+                                 lo=0, hi=1e3, lo_open=True)
+    feedforward: bool = spec(True, "bool", "-", "Add the reference velocity (V_d along phi_d, Omega_d).")
+
+
+@dataclass(frozen=True)
+class MpcConfig:
+    """``[mpc]``: linear time-varying MPC on the kinematic error model, solved by OSQP (extra `mpc`)."""
+
+    horizon: int = spec(10, "int", "steps", "Prediction horizon H in control steps.", lo=1, hi=200)
+    q: list = spec([10.0, 10.0, 1.0], "floats3", "1/m^2, 1/m^2, 1/rad^2",
+                   "State weights on e_xR, e_yR, e_phi.", lo=0, hi=1e8)
+    r: list = spec([0.1, 0.1, 0.02], "floats3", "s^2/m^2, s^2/m^2, s^2/rad^2",
+                   "Input weights on the correction u = [V_d, 0, Omega_d] - command.", lo=0, hi=1e8,
+                   lo_open=True)
+    terminal_weight: float = spec(5.0, "float", "-", "Terminal state weight as a multiple of q.", lo=0, hi=1e6)
+    max_wheel_speed: float = spec(50.0, "float", "rad/s",
+                                  "Wheel-speed constraint |J q| <= limit when robot.max_wheel_speed is unset "
+                                  "(robot.max_wheel_speed wins when set).", lo=0, hi=1e4, lo_open=True)
+    eps_abs: float = spec(1e-4, "float", "-", "OSQP absolute tolerance.", lo=0, hi=1, lo_open=True)
+    eps_rel: float = spec(1e-4, "float", "-", "OSQP relative tolerance.", lo=0, hi=1, lo_open=True)
+    max_iter: int = spec(400, "int", "-", "OSQP iteration limit per step.", lo=1, hi=1_000_000)
+    warm_start: bool = spec(True, "bool", "-", "Warm-start each solve from the previous plan shifted by one step.")
+
+
+@dataclass(frozen=True)
 class SimulationConfig:
     """``[simulation]``: start, plant and integration."""
 
@@ -177,6 +240,47 @@ class SimulationConfig:
     max_pose_jump: float = spec(0.5, "float", "m",
                                 "A measured position farther than this from the previous good one counts as absurd.",
                                 lo=0, hi=1e6, lo_open=True)
+
+
+SCENARIO_NAMES = ("nominal", "offset", "noise", "lag_saturation", "wheel_mismatch", "push")
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """``[scenario]``: the benchmark's disturbances (docs/bench.md#scenarios); ``name`` picks one for a run."""
+
+    name: str = spec("nominal", "str", "-", "Scenario of a single run: " + ", ".join(f"`{n}`" for n in SCENARIO_NAMES)
+                     + ".", choices=SCENARIO_NAMES)
+    offset: list = spec([0.2, -0.15, 0.2617993877991494], "pose", "m, m, rad",
+                        "`offset`: start pose minus the path's first sample, world frame (default 15 deg).")
+    noise_xy: float = spec(0.002, "float", "m", "`noise`: standard deviation of the measured x and y.", lo=0, hi=1)
+    noise_phi: float = spec(0.003490658503988659, "float", "rad",
+                            "`noise`: standard deviation of the measured heading (default 0.2 deg).", lo=0, hi=1)
+    lag_tau: float = spec(0.05, "float", "s", "`lag_saturation`: first-order wheel actuator time constant.", lo=0,
+                          hi=10)
+    max_wheel_speed: float = spec(14.0, "float", "rad/s",
+                                  "`lag_saturation`: wheel-speed limit (14 rad/s bites on tight turns at 0.3 m/s).",
+                                  lo=0, hi=1e4, lo_open=True)
+    radius_mismatch: float = spec(0.03, "float", "-",
+                                  "`wheel_mismatch`: true left wheel radii are (1 + this) times the model's.",
+                                  lo=-0.5, hi=0.5)
+    push_distance: float = spec(0.05, "float", "m",
+                                "`push`: sudden displacement to the left of the path (negative: right).", lo=-1,
+                                hi=1)
+    push_at: float = spec(0.5, "float", "-", "`push`: when, as a fraction of the trajectory's duration.", lo=0,
+                          hi=1)
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """``[bench]``: the matrix `mecanum bench` runs (comma-separated names, docs/decisions.md#bench-lists)."""
+
+    controllers: str = spec("all", "str", "-", "Controllers, or `all` (every registered one).")
+    trajectories: str = spec("all", "str", "-", "Paths, or the groups `all`, `named`, `random`.")
+    profiles: str = spec("paper,arc_length", "str", "-", "Timing profiles: `paper`, `arc_length`.")
+    scenarios: str = spec("all", "str", "-", "Scenarios, or `all`.")
+    warmup_steps: int = spec(200, "int", "-", "Untimed control steps per controller before the timed runs.", lo=0,
+                             hi=100000)
 
 
 @dataclass(frozen=True)
@@ -233,6 +337,10 @@ class Config:
     ----------
     robot, trajectory, controller, network, simulation, physics :
         The section objects (RobotConfig, ...), each defaulting to the paper's values.
+    pid, holonomic, mpc :
+        The baseline controllers' sections (PidConfig, HolonomicConfig, MpcConfig; docs/controllers.md).
+    scenario, bench :
+        The benchmark's disturbances and matrix (ScenarioConfig, BenchConfig; docs/bench.md).
     """
 
     robot: RobotConfig = field(default_factory=RobotConfig)
@@ -240,6 +348,11 @@ class Config:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     network: NetworkConfig = field(default_factory=NetworkConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    pid: PidConfig = field(default_factory=PidConfig)
+    holonomic: HolonomicConfig = field(default_factory=HolonomicConfig)
+    mpc: MpcConfig = field(default_factory=MpcConfig)
+    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
+    bench: BenchConfig = field(default_factory=BenchConfig)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
 
     def replace(self, **changes) -> "Config":
