@@ -249,3 +249,30 @@ def test_start_moving_removes_the_start_from_rest_lag():
         moved[start is None] = plant.step(w, 0.1)[0]
     assert moved[False] == pytest.approx(0.030, abs=3e-4)    # already moving: the kinematic 30 mm
     assert moved[True] < 0.030 - 2e-3                          # from rest: friction-limited spin-up lags
+
+
+def test_benchmark_scenarios_apply_through_perturb():
+    _mujoco()
+    from mecanum.plants.mujoco import MujocoPlant
+
+    robot = Robot()
+    w = robot.wheel_speeds_scalar(0.3, 0.0, 0.0)
+
+    def drive(**options):
+        plant = MujocoPlant(robot, PhysicsParams(wheel_model="fast"))
+        plant.perturb(**options)
+        plant.reset((0.0, 0.0, 0.0))
+        for _ in range(5):
+            plant.step(w, 0.1)
+        return plant
+
+    base = drive()
+    big_left = drive(wheel_radii=(0.0315, 0.03, 0.0315, 0.03))   # left wheels 5 % larger: veers right
+    # J+ with the true radii: omega = (r_right - r_left) w / (2 l) = -0.0256 rad/s, for 0.5 s
+    assert big_left.pose[2] == pytest.approx(-0.0015 * 10.0 / (2 * robot.lever) * 0.5, rel=0.1)
+    assert abs(base.pose[2]) < 1e-3
+    lagged = drive(lag_tau=0.2)
+    assert lagged.pose[0] < base.pose[0] - 0.03                   # lagged servos: about V tau = 6 cm behind
+    pushed = drive(pushes=[(0.2, 0.0, 0.05)])
+    assert pushed.pose[1] == pytest.approx(0.05, abs=2e-3)        # displaced 5 cm to the left at t = 0.2 s
+    assert pushed.pose[0] == pytest.approx(base.pose[0], abs=2e-3)

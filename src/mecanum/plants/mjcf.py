@@ -57,6 +57,9 @@ class PhysicsParams:
     Attributes mirror the ``[physics]`` configuration section (see :mod:`mecanum.config`).
     ``chassis_inertia`` None means a uniform box of ``chassis_size`` and ``chassis_mass``;
     ``payload`` multiplies the chassis mass and inertia (2.0 = payload doubling it).
+    ``wheel_radii`` (FL, FR, RL, RR; m) gives the true radius of each wheel when it differs
+    from the robot's (a mismatch the controller does not know); ``lag_tau`` (s) puts a
+    first-order lag on each servo's set point (0: none).
     """
 
     wheel_model: str = "rollers"
@@ -76,6 +79,8 @@ class PhysicsParams:
     timestep: float = 1e-3
     contact_timeconst: float = 0.005
     contact_dampratio: float = 1.0
+    wheel_radii: tuple | None = None
+    lag_tau: float = 0.0
 
     def __post_init__(self):
         from ..config import ConfigError
@@ -93,6 +98,11 @@ class PhysicsParams:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ConfigError(f"physics.{name}: must be a finite number >= 0 (got {v!r})")
+        if self.wheel_radii is not None and (
+                len(self.wheel_radii) != 4 or not all(math.isfinite(v) and v > 0 for v in self.wheel_radii)):
+            raise ConfigError(f"physics.wheel_radii: must be 4 numbers > 0 m (got {self.wheel_radii!r})")
+        if not (math.isfinite(self.lag_tau) and self.lag_tau >= 0):
+            raise ConfigError(f"physics.lag_tau: must be a finite number >= 0 s (got {self.lag_tau!r})")
         if not 0 < self.roller_radius_ratio < 0.5:
             raise ConfigError(f"physics.roller_radius_ratio: must be in (0, 0.5) (got {self.roller_radius_ratio!r})")
         if len(self.chassis_size) != 3 or not all(math.isfinite(v) and v > 0 for v in self.chassis_size):
@@ -230,12 +240,14 @@ def build_mjcf(robot: Robot, params: PhysicsParams | None = None) -> str:
         'contype="0" conaffinity="0" mass="0" rgba=".25 .45 .75 0.6"/>')
     add('      <site name="centre" pos="0 0 0" size="0.01"/>')
     add(f'      <camera name="chase" pos="-1.2 0 0.8" xyaxes="0 -1 0 0.55 0 0.83" mode="trackcom"/>')
-    b, h, rc = roller_dimensions(r, p.roller_radius_ratio)
     n = p.rollers
     wm = p.wheel_mass
-    hub_r = max(rc - b * 0.5, 0.3 * r) if not fast else r
-    for w in wheels:
-        add(f'      <body name="wheel_{w.short}" pos="{w.x:.9g} {w.y:.9g} 0">')
+    radii = p.wheel_radii or (r, r, r, r)
+    for w, rw in zip(wheels, radii):
+        b, h, rc = roller_dimensions(rw, p.roller_radius_ratio)
+        hub_r = max(rc - b * 0.5, 0.3 * rw)
+        # axle at height rw above the floor when the chassis origin is at the nominal r
+        add(f'      <body name="wheel_{w.short}" pos="{w.x:.9g} {w.y:.9g} {rw - r:.9g}">')
         if not fast:
             hub_m = 0.5 * wm
             i_ax = 0.5 * hub_m * hub_r ** 2
@@ -264,10 +276,10 @@ def build_mjcf(robot: Robot, params: PhysicsParams | None = None) -> str:
             u = np.array([-a[1], a[0], 0.0])
             # a nearly point-like capsule: its axis fixes the contact frame; a longer one puts two
             # contacts across the wheel that fight under rotation (3 solver iterations instead of 1)
-            half = 1e-3 * r
+            half = 1e-3 * rw
             add(f'        <joint name="wheel_{w.short}" type="hinge" axis="{_f(u)}" armature="{2.0 * p.armature:.9g}" '
                 'damping="0"/>')
-            add(f'        <geom name="tyre_{w.short}" type="capsule" size="{r:.9g} {half:.9g}" zaxis="{_f(u)}" '
+            add(f'        <geom name="tyre_{w.short}" type="capsule" size="{rw:.9g} {half:.9g}" zaxis="{_f(u)}" '
                 f'contype="0" conaffinity="0" mass="{wm:.9g}" rgba=".85 .55 .15 1"/>')
         add('      </body>')
     add('    </body>')
@@ -287,9 +299,16 @@ def build_mjcf(robot: Robot, params: PhysicsParams | None = None) -> str:
     add('  </contact>')
     gear = math.sqrt(2.0) if fast else 1.0
     add('  <actuator>')
+    kv, lim = p.actuator_gain, p.torque_limit
     for w in wheels:
-        add(f'    <velocity name="motor_{w.short}" joint="wheel_{w.short}" kv="{p.actuator_gain:.9g}" '
-            f'gear="{gear:.9g}" forcerange="{-p.torque_limit:.9g} {p.torque_limit:.9g}"/>')
+        if p.lag_tau > 0:
+            # the same velocity servo, its set point through a first-order filter (time constant lag_tau)
+            add(f'    <general name="motor_{w.short}" joint="wheel_{w.short}" dyntype="filter" '
+                f'dynprm="{p.lag_tau:.9g}" gainprm="{kv:.9g}" biastype="affine" biasprm="0 0 {-kv:.9g}" '
+                f'gear="{gear:.9g}" forcerange="{-lim:.9g} {lim:.9g}"/>')
+        else:
+            add(f'    <velocity name="motor_{w.short}" joint="wheel_{w.short}" kv="{kv:.9g}" '
+                f'gear="{gear:.9g}" forcerange="{-lim:.9g} {lim:.9g}"/>')
     add('  </actuator>')
     add('  <sensor>')
     for w in wheels:

@@ -102,16 +102,32 @@ class MujocoPlant:
         self.mujoco = mj = import_mujoco()
         self.robot = robot or Robot()
         self.params = params or PhysicsParams()
+        self.pushes = sorted((float(t), float(jx), float(jy)) for t, jx, jy in pushes)
+        self.displacements: list = []
+        self.push_duration = float(push_duration)
+        self.settle = float(settle)
+        self.start_twist = None if start_twist is None else tuple(float(v) for v in start_twist)
+        self._build()
+        self.k = 0
+        self.t = 0.0
+        self.pose = (0.0, 0.0, 0.0)
+        self.wall_time = 0.0
+        self.sim_time = 0.0
+        self._next_push = 0
+        self._next_disp = 0
+        self._phys_t = 0.0
+        self._warnings: list[str] = []
+        self._log = (0.0,) * len(LOG_COLUMNS)
+
+    def _build(self) -> None:
+        """Compile the model of ``self.params`` and look up the names the plant uses."""
+        mj = self.mujoco
         self.xml = build_mjcf(self.robot, self.params)
         try:
             self.model = mj.MjModel.from_xml_string(self.xml)
         except ValueError as exc:  # compile errors come as ValueError
             raise PlantError(f"MuJoCo could not compile the generated model: {exc}") from None
         self.data = mj.MjData(self.model)
-        self.pushes = sorted((float(t), float(jx), float(jy)) for t, jx, jy in pushes)
-        self.push_duration = float(push_duration)
-        self.settle = float(settle)
-        self.start_twist = None if start_twist is None else tuple(float(v) for v in start_twist)
         m = self.model
         self._root_q = m.jnt_qposadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, "root")]
         self._root_v = m.jnt_dofadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, "root")]
@@ -124,15 +140,27 @@ class MujocoPlant:
                     for w in wheel_layout(self.robot)]
         self._warn = [int(mj.mjtWarning.mjWARN_BADQACC), int(mj.mjtWarning.mjWARN_BADQVEL),
                       int(mj.mjtWarning.mjWARN_BADQPOS)]
-        self.k = 0
-        self.t = 0.0
-        self.pose = (0.0, 0.0, 0.0)
-        self.wall_time = 0.0
-        self.sim_time = 0.0
-        self._next_push = 0
-        self._phys_t = 0.0
-        self._warnings: list[str] = []
-        self._log = (0.0,) * len(LOG_COLUMNS)
+
+    def perturb(self, wheel_radii=None, lag_tau=None, pushes=None) -> None:
+        """Apply the benchmark's scenario options (as :class:`~mecanum.plants.kinematic.KinematicPlant` takes them).
+
+        ``wheel_radii``: true radius of each wheel (m, FL, FR, RL, RR); ``lag_tau``: first-order
+        lag (s) on the servo set points; ``pushes``: sudden world-frame displacements
+        (t s, dx m, dy m) of the chassis, velocities kept, at the first control step starting at
+        or after t. Rebuilds the model when the geometry or the actuators change; call before reset.
+        """
+        import dataclasses
+
+        changes = {}
+        if wheel_radii is not None:
+            changes["wheel_radii"] = tuple(float(v) for v in wheel_radii)
+        if lag_tau is not None:
+            changes["lag_tau"] = float(lag_tau)
+        if changes:
+            self.params = dataclasses.replace(self.params, **changes)
+            self._build()
+        if pushes is not None:
+            self.displacements = sorted((float(t), float(dx), float(dy)) for t, dx, dy in pushes)
 
     # --- protocol -------------------------------------------------------------------------
     def reset(self, pose, rng=None):
@@ -166,8 +194,12 @@ class MujocoPlant:
             c, sn = math.cos(phi), math.sin(phi)
             d.qvel[va:va + 3] = (c * vx - sn * vy, sn * vx + c * vy, 0.0)
             d.qvel[va + 3:va + 6] = (0.0, 0.0, om)          # free joint: angular velocity in the body frame
-            for adr, g, w in zip(self._wv, self._gear, self.robot.wheel_speeds_scalar(vx, vy, om)):
+            ws = self.robot.wheel_speeds_scalar(vx, vy, om)
+            for adr, g, w in zip(self._wv, self._gear, ws):
                 d.qvel[adr] = w / g
+            if m.na:                                          # lagged servos: set points already there
+                for i, w in zip(self._act, ws):
+                    d.act[m.actuator_actadr[i]] = w
         d.time = 0.0
         self._phys_t = 0.0
         for i in range(len(d.warning)):
@@ -176,6 +208,7 @@ class MujocoPlant:
         self.k = 0
         self.t = 0.0
         self._next_push = 0
+        self._next_disp = 0
         self.pose = (x, y, phi)
         self._phi_cont = phi
         self._log = (0.0,) * len(LOG_COLUMNS)
@@ -187,7 +220,14 @@ class MujocoPlant:
         n = self._substeps(dt)
         for i, w in zip(self._act, wheels):
             d.ctrl[i] = w
+        while self._next_disp < len(self.displacements) and self.displacements[self._next_disp][0] <= self.t + 1e-9:
+            _, dx, dy = self.displacements[self._next_disp]
+            self._next_disp += 1
+            d.qpos[self._root_q] += dx
+            d.qpos[self._root_q + 1] += dy
+            self.pose = (self.pose[0] + dx, self.pose[1] + dy, self.pose[2])
         q_start = [float(d.qpos[a]) for a in self._wq]
+        act_start = [float(d.act[m.actuator_actadr[i]]) for i in self._act] if m.na else None
         pose_start = self.pose
         t0 = time.perf_counter()
         prev = mj.get_mju_user_warning()
@@ -208,6 +248,8 @@ class MujocoPlant:
         # keep yaw continuous like the kinematic plant (no jump at +-pi)
         self._phi_cont += math.remainder(phi - self._phi_cont, 2.0 * math.pi)
         self.pose = (float(q[qa]), float(q[qa + 1]), self._phi_cont)
+        if act_start is not None:   # lagged set points: the servo acts on their mean over the step
+            wheels = [0.5 * (a0 + float(d.act[m.actuator_actadr[i]])) for a0, i in zip(act_start, self._act)]
         self._log = self._step_log(q_start, pose_start, wheels, n * m.opt.timestep)
         return self.pose
 
