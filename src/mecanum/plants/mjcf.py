@@ -237,7 +237,7 @@ def build_mjcf(robot: Robot, params: PhysicsParams | None = None) -> str:
     add('      <freejoint name="root"/>')
     add(f'      <inertial pos="0 0 {box_z:.9g}" mass="{p.mass:.9g}" diaginertia="{ix:.9g} {iy:.9g} {iz:.9g}"/>')
     add(f'      <geom name="body" type="box" size="{sx / 2:.9g} {sy / 2:.9g} {sz / 2:.9g}" pos="0 0 {box_z:.9g}" '
-        'contype="0" conaffinity="0" mass="0" rgba=".25 .45 .75 0.6"/>')
+        'contype="0" conaffinity="0" mass="0" rgba=".25 .45 .75 0.85"/>')
     add('      <site name="centre" pos="0 0 0" size="0.01"/>')
     add(f'      <camera name="chase" pos="-1.2 0 0.8" xyaxes="0 -1 0 0.55 0 0.83" mode="trackcom"/>')
     n = p.rollers

@@ -148,6 +148,7 @@ def _frames(mj, model, data, robot, poses, wheels, desired, idx, camera, width, 
     # top camera: the whole path (plus a margin) inside the vertical and the horizontal field of view
     half = max(0.5 * (hi[1] - lo[1]) + 0.3, (0.5 * (hi[0] - lo[0]) + 0.3) * height / width)
     az = None
+    dot = 0.006 if camera == "chase" else max(0.006, 0.005 * half)   # path dots stay visible from high up
     follow = 1.0 - math.exp(-(idx.step * dt) / 0.5)     # chase camera turns with a 0.5 s lag
     try:
         for k in tqdm(idx, desc="render", unit="frame", disable=not progress, leave=False):
@@ -177,7 +178,7 @@ def _frames(mj, model, data, robot, poses, wheels, desired, idx, camera, width, 
                     if scene.ngeom >= scene.maxgeom:
                         break
                     mj.mjv_initGeom(scene.geoms[scene.ngeom], int(mj.mjtGeom.mjGEOM_SPHERE),
-                                    np.array([0.006, 0.0, 0.0]), np.array([px, py, 0.002]), np.eye(3).ravel(),
+                                    np.array([dot, 0.0, 0.0]), np.array([px, py, 0.002]), np.eye(3).ravel(),
                                     np.array([0.1, 0.65, 0.2, 1.0], dtype=np.float32))
                     scene.ngeom += 1
             mj.mjr_render(rect, scene, con)
