@@ -86,7 +86,8 @@ class PhysicsParams:
         from ..config import ConfigError
 
         if self.wheel_model not in WHEEL_MODELS:
-            raise ConfigError(f"physics.wheel_model: must be one of {', '.join(WHEEL_MODELS)} (got {self.wheel_model!r})")
+            raise ConfigError(f"physics.wheel_model: must be one of {', '.join(WHEEL_MODELS)} "
+                              f"(got {self.wheel_model!r})")
         if not (isinstance(self.rollers, int) and 3 <= self.rollers <= 64):
             raise ConfigError(f"physics.rollers: must be an integer in [3, 64] (got {self.rollers!r})")
         for name in ("chassis_mass", "payload", "wheel_mass", "wheel_width", "friction", "actuator_gain",
@@ -239,7 +240,7 @@ def build_mjcf(robot: Robot, params: PhysicsParams | None = None) -> str:
     add(f'      <geom name="body" type="box" size="{sx / 2:.9g} {sy / 2:.9g} {sz / 2:.9g}" pos="0 0 {box_z:.9g}" '
         'contype="0" conaffinity="0" mass="0" rgba=".25 .45 .75 0.85"/>')
     add('      <site name="centre" pos="0 0 0" size="0.01"/>')
-    add(f'      <camera name="chase" pos="-1.2 0 0.8" xyaxes="0 -1 0 0.55 0 0.83" mode="trackcom"/>')
+    add('      <camera name="chase" pos="-1.2 0 0.8" xyaxes="0 -1 0 0.55 0 0.83" mode="trackcom"/>')
     n = p.rollers
     wm = p.wheel_mass
     radii = p.wheel_radii or (r, r, r, r)

@@ -99,7 +99,7 @@ class MujocoPlant:
 
     def __init__(self, robot: Robot | None = None, params: PhysicsParams | None = None, pushes=(),
                  push_duration: float = 0.02, settle: float = 0.1, start_twist=None):
-        self.mujoco = mj = import_mujoco()
+        self.mujoco = import_mujoco()
         self.robot = robot or Robot()
         self.params = params or PhysicsParams()
         self.pushes = sorted((float(t), float(jx), float(jy)) for t, jx, jy in pushes)
