@@ -61,6 +61,11 @@ def save_path_figure(traj, path) -> None:
     hi = np.array([traj.x.max(), traj.y.max()])
     margin = 0.35 * max(hi - lo) + 0.1
     if cp is not None:
+        # show every control point that lies within one path-size of the path's box
+        near = np.all((cp >= lo - max(hi - lo)) & (cp <= hi + max(hi - lo)), axis=1)
+        if near.any():
+            lo, hi = np.minimum(lo, cp[near].min(axis=0)), np.maximum(hi, cp[near].max(axis=0))
+            margin = 0.05 * max(hi - lo) + 0.1
         inside = np.all((cp >= lo - margin) & (cp <= hi + margin), axis=1)
         label = "control points" + ("" if inside.all() else f" ({int((~inside).sum())} outside this view)")
         ax.plot(cp[:, 0], cp[:, 1], "o--", color="0.5", ms=5, lw=0.8, label=label)
