@@ -1,0 +1,178 @@
+"""Sweep files, chunked runs, resume after a kill, local processes and Dask."""
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mecanum.batch import single_rollout
+from mecanum.cli import main
+from mecanum.config import ConfigError
+from mecanum.sweep import (chunk_configs, load_sweep, plan_chunks, read_results, run_chunk, run_sweep,
+                           sweep_from_dict)
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / "examples" / "sweep_small.toml"
+
+SMALL = """
+[sweep]
+name = "t"
+count = {count}
+chunk_size = {chunk}
+worst = 1
+[base.trajectory]
+path = "circle"
+[grid]
+"network.learning_rate" = {{ linspace = [0.2, 1.2, {n_lr}] }}
+[random]
+"perturb.offset_x" = {{ dist = "uniform", low = -0.05, high = 0.05, seed = 3 }}
+"perturb.noise_phi" = {{ dist = "uniform", low = 0.0, high = 0.004, seed = 4 }}
+"""
+
+
+def _write(tmp_path, text, name="s.toml"):
+    p = tmp_path / name
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+def test_example_sweep_runs_and_rows_equal_the_single_loop(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["sweep", str(EXAMPLE), "--out", str(out), "--workers", "1", "--no-progress"]) == 0
+    for f in ("results.csv", "summary.md", "sweep.toml", "config.toml", "errors.png", "heatmap.png",
+              "worst_paths.png"):
+        assert (out / f).is_file(), f
+    assert "median max pos mm" in capsys.readouterr().out
+    sweep = load_sweep(EXAMPLE)
+    rows = read_results(out / "results.csv")
+    assert [int(r["rollout"]) for r in rows] == list(range(len(sweep))) == list(range(36))
+    assert all(r["status"] == "ok" for r in rows)
+    # the resolved sweep reloads to the same sweep
+    assert load_sweep(out / "sweep.toml").resolved_toml() == sweep.resolved_toml()
+    # two rollouts, rebuilt by hand through the single loop: parameters, scenario and noise seed map right
+    chunks = plan_chunks(sweep)
+    for want in (5, 31):
+        ch = next(c for c in chunks if any(r[0] == want for r in c["rollouts"]))
+        _, items = chunk_configs(dict(ch, rollouts=[r for r in ch["rollouts"] if r[0] == want]))
+        (_, cfg, pert), = items
+        assert pert.noisy and cfg.simulation.seed == want % 3  # noise seed: base seed + sample index
+        m = single_rollout(cfg, pert).metrics()
+        for key, v in m.items():
+            assert math.isclose(rows[want][key], v, rel_tol=1e-12, abs_tol=1e-12), key
+    assert rows[31]["scenario"] == "wheel_radius" and pert.radius_error == (0.03, 0.0, 0.03, 0.0)
+
+
+@pytest.mark.parametrize("body,message", [
+    ('[grid]\n"network.learnin_rate" = [0.1]', "grid.network.learnin_rate: unknown parameter; did you mean "
+                                              "'network.learning_rate'?"),
+    ('[grid]\n"network.learning_rate" = []', "grid.network.learning_rate: empty grid"),
+    ('[sweep]\ncount = -3\n[random]\n"perturb.offset_x" = { dist = "uniform", low = 0, high = 1, seed = 1 }',
+     "sweep.count: must be >= 1 (got -3)"),
+    ('[sweep]\ncount = 2\n[random]\n"perturb.offset_x" = { dist = "uniform", low = 0, high = 1 }',
+     "random.perturb.offset_x: a distribution needs a seed"),
+    ('[random]\n"perturb.offset_x" = { dist = "uniform", low = 0, high = 1, seed = 1 }', "sweep.count:"),
+    ('[grid]\n"network.learning_rate" = [0.5, -1.0]', "grid.network.learning_rate[1]: must be in [0, 10]"),
+    ('[sweep]\nscenarios = ["nominl"]', "sweep.scenarios[0]: unknown scenario 'nominl'"),
+    ('[swep]\nname = "x"', "swep: unknown table in a sweep file; did you mean 'sweep'?"),
+    ('[sweep]\nworkers = 2', "sweep.workers: unknown key"),
+    ('[grid]\n"perturb.noise_xy" = { linspace = [0, 1, 0] }', "grid.perturb.noise_xy: empty grid"),
+    ('[grid]\n"trajectory.path" = ["circle", "squre"]', "trajectory.path: unknown path 'squre'"),
+    ('[sweep]\ncount = 2\n[random]\n"network.learning_rate" = { dist = "gauss", mean = 1, std = 1, seed = 1 }',
+     "random.network.learning_rate.dist: must be one of"),
+])
+def test_bad_sweep_file_exits_2_with_one_line(tmp_path, capsys, body, message):
+    p = _write(tmp_path, body)
+    assert main(["sweep", str(p), "--out", str(tmp_path / "o"), "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err
+    with pytest.raises(ConfigError):
+        load_sweep(p)
+
+
+def test_resume_after_sigkill_equals_uninterrupted_run(tmp_path):
+    p = _write(tmp_path, SMALL.format(count=6, chunk=1, n_lr=4))  # 24 one-rollout chunks
+    killed = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "mecanum", "sweep", str(p), "--out", str(killed), "--workers", "1",
+           "--no-figures", "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path,
+                            env={**os.environ, "PYTHONPATH": str(ROOT / "src")})
+    chunks = killed / "chunks"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (chunks.is_dir() and len(list(chunks.glob("chunk-*.csv"))) >= 3):
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    before = {f.name: f.stat().st_mtime_ns for f in chunks.glob("chunk-*.csv")}
+    assert 3 <= len(before) < 24, "the sweep was not interrupted mid-run"
+    assert not (killed / "results.csv").exists()
+    sweep = load_sweep(p)
+    run_sweep(sweep, killed, workers=1, resume=True, progress=False, figures=False, echo=lambda *a: None)
+    for name, mtime in before.items():  # finished chunks were not run again
+        assert (chunks / name).stat().st_mtime_ns == mtime
+    whole = tmp_path / "whole"
+    run_sweep(sweep, whole, workers=1, progress=False, figures=False, echo=lambda *a: None)
+    a = (killed / "results.csv").read_text().splitlines()
+    b = (whole / "results.csv").read_text().splitlines()
+    assert len(a) == 25 and a == b  # row for row, nothing lost, nothing twice
+
+
+def test_resume_refuses_a_changed_sweep(tmp_path):
+    p = _write(tmp_path, SMALL.format(count=1, chunk=4, n_lr=2))
+    run_sweep(load_sweep(p), tmp_path / "o", workers=1, progress=False, figures=False, echo=lambda *a: None)
+    q = _write(tmp_path, SMALL.format(count=1, chunk=4, n_lr=3), "changed.toml")
+    with pytest.raises(ConfigError, match="--resume: .*differs"):
+        run_sweep(load_sweep(q), tmp_path / "o", resume=True, progress=False, figures=False)
+    with pytest.raises(ConfigError, match="already holds files"):
+        run_sweep(load_sweep(q), tmp_path / "o", progress=False, figures=False)
+
+
+def test_worker_processes_give_the_same_rows(tmp_path):
+    sweep = load_sweep(_write(tmp_path, SMALL.format(count=2, chunk=2, n_lr=3)))
+    run_sweep(sweep, tmp_path / "one", workers=1, progress=False, figures=False, echo=lambda *a: None)
+    run_sweep(sweep, tmp_path / "two", workers=2, progress=False, figures=False, echo=lambda *a: None)
+    assert (tmp_path / "one" / "results.csv").read_text() == (tmp_path / "two" / "results.csv").read_text()
+
+
+def test_single_loop_path_gives_the_batch_rows(monkeypatch, tmp_path):
+    """Groups the batch cannot take (physics, other controllers) run one by one: same rows."""
+    import mecanum.sweep as sw
+
+    sweep = load_sweep(_write(tmp_path, SMALL.format(count=2, chunk=8, n_lr=2)))
+    chunk = plan_chunks(sweep)[0]
+    batch_rows = run_chunk(chunk)
+    monkeypatch.setattr(sw, "batchable", lambda cfg: "forced")
+    loop_rows = run_chunk(chunk)
+    assert len(batch_rows) == len(loop_rows) == 4
+    for a, b in zip(batch_rows, loop_rows):
+        assert a["rollout"] == b["rollout"] and a["status"] == b["status"] == "ok"
+        for key, v in b.items():
+            if isinstance(v, float):
+                assert math.isclose(a[key], v, rel_tol=1e-12, abs_tol=1e-12), key
+
+
+def test_failed_rollouts_are_rows_not_crashes(tmp_path):
+    sweep = sweep_from_dict({"base": {"trajectory": {"path": "circle"}},
+                             "grid": {"network.learning_rate": [1.0, 5.0]}})
+    summary = run_sweep(sweep, tmp_path / "o", workers=1, progress=False, figures=True, echo=lambda *a: None)
+    rows = read_results(tmp_path / "o" / "results.csv")
+    assert [r["status"] for r in rows] == ["ok", "diverged"]
+    assert rows[1]["fail_step"] > 0 and "diverged at step" in rows[1]["message"]
+    assert np.isnan(rows[1]["max_position_error_m"])
+    assert summary["status"] == {"ok": 1, "diverged": 1}
+
+
+def test_dask_cluster_runs_the_same_chunks(tmp_path):
+    distributed = pytest.importorskip("distributed", reason="dask[distributed] not installed (extra: distributed)")
+    sweep = load_sweep(_write(tmp_path, SMALL.format(count=2, chunk=2, n_lr=2)))
+    run_sweep(sweep, tmp_path / "local", workers=1, progress=False, figures=False, echo=lambda *a: None)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        run_sweep(sweep, tmp_path / "dask", dask=cluster.scheduler_address, progress=False, figures=False,
+                  echo=lambda *a: None)
+    assert (tmp_path / "local" / "results.csv").read_text() == (tmp_path / "dask" / "results.csv").read_text()
