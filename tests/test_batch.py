@@ -106,7 +106,8 @@ def test_sensitive_run_is_bit_identical_with_exact_exp():
     """Saturated wheels fighting the online learning amplify a 1-ulp difference of np.exp to
     centimetres (the single loop is as sensitive to its own rounding); with exact_exp the batch
     does the single loop's operations bit for bit (docs/decisions.md#exact-exp)."""
-    cfgs = [_cfg(robot={"max_wheel_speed": 11.0}), _cfg(robot={"max_wheel_speed": 11.0}, network={"seed": 1})]
+    sat = {"max_wheel_speed": 11.0}
+    cfgs = [_cfg(robot=sat, network={"output_bound": 1e3}), _cfg(robot=sat, network={"output_bound": 1e3, "seed": 1})]
     perts = [Perturbation(), Perturbation(offset=(0.05, 0.0, 0.1), noise=(0.001, 0.002))]
     res = batch_from_configs(cfgs, perts, exact_exp=True).run(logs=True)
     for i in range(2):
@@ -127,7 +128,7 @@ def test_divergence_marks_one_rollout_failed_and_spares_the_others():
         assert res.messages[i] == str(exc.value)
         assert np.isnan(res.metrics["max_abs_ex_m"][i]) and res.metrics["steps"][i] == step
         assert len(res.results[i]) == step  # the log holds the steps before the failure, like the single loop
-    assert step > 0 and res.fail_step[0] > 20
+    assert res.fail_step[0] > 0 and res.fail_step[2] > 0
     single = single_rollout(cfgs[1], perts[1])
     _assert_same(res.results[1], single)
     _assert_metrics(res, 1, single.metrics())
@@ -146,13 +147,16 @@ def test_fallback_guard_equals_single_loop(exact_exp):
 
 
 def test_non_finite_pose_marks_pose_error_like_the_single_loop():
-    c = _cfg(network={"learning_rate": 4.0, "guard": "fallback"})
+    """Gains far beyond the discrete loop's stability limit (K dt = 90) from an absurd start: the pose overflows."""
+    c = _cfg(controller={"type": "reference", "schedule": "constant", "a": [900.0, 900.0, 900.0]})
+    p = Perturbation(offset=(1e200, 0.0, 0.0))
     with pytest.raises(PoseError) as exc:
-        single_rollout(c)
-    res = batch_from_configs([c, _cfg(network={"guard": "fallback"})], exact_exp=True).run()
+        single_rollout(c, p)
+    res = batch_from_configs([c, _cfg(controller={"type": "reference", "schedule": "constant"})], [p, Perturbation()]).run()
     assert res.status_names() == ["pose_error", "ok"]
     assert res.messages[0] == str(exc.value)
-    assert res.fail_step[0] == int(str(exc.value).split()[1].rstrip(":"))
+    assert res.fail_step[0] == int(str(exc.value).split()[1].rstrip(":")) > 10
+    assert np.isnan(res.metrics["max_abs_ex_m"][0]) and np.isfinite(res.metrics["max_abs_ex_m"][1])
 
 
 def test_rollout_result_does_not_depend_on_batch_composition():

@@ -168,7 +168,7 @@ class BatchSimulation:
         Hidden neurons of the network.
     params : (P,) or (B, P) or None
         Initial flat network parameters per rollout (``weights.csv`` order); None = zeros.
-    learning_rate, weight_bound : scalar or (B,)
+    learning_rate, weight_bound, output_bound : scalar or (B,)
     input_frame, order, guard : as :class:`~mecanum.controllers.neural.NeuralController`.
     initial_pose : (3,) or (B, 3) or None
         Start poses (m, m, rad); None = the trajectory's first sample.
@@ -190,7 +190,7 @@ class BatchSimulation:
     def __init__(self, trajectory, robot, batch: int, controller: str = "nn", schedule: str = "error",
                  a=(3.0, 3.0, 3.0), b=(20.0, 20.0, 20.0), c_v=5.0, c_w=1.0, hidden: int = 3, params=None,
                  learning_rate=1.0, input_frame: str = "robot", order: str = "act-then-learn", guard: str = "stop",
-                 weight_bound=1e3, initial_pose=None, noise=None, seeds=0, wheel_radii=None,
+                 weight_bound=1e3, output_bound=10.0, initial_pose=None, noise=None, seeds=0, wheel_radii=None,
                  integrator: str = "exact", exact_exp: bool = False):
         from .config import ConfigError
 
@@ -218,6 +218,7 @@ class BatchSimulation:
         self.params = np.zeros((B, n_par)) if params is None else _as_rows(params, B, n_par, "params")
         self.learning_rate = _as_rows(learning_rate, B, 0, "learning_rate")
         self.weight_bound = _as_rows(weight_bound, B, 0, "weight_bound")
+        self.output_bound = _as_rows(output_bound, B, 0, "output_bound")
         self.world_input = input_frame == "world"
         self.learn_first = order == "learn-then-act"
         self.fallback = guard == "fallback"
@@ -294,6 +295,8 @@ class BatchSimulation:
             al = self.learning_rate
             bound = self.weight_bound
             bmin = float(bound.min())
+            obound = self.output_bound
+            omin = float(obound.min())
             keep_before = self.fallback or logs
             before = np.empty_like(P) if keep_before else None
             rr3 = np.empty((3, B))
@@ -415,11 +418,11 @@ class BatchSimulation:
                 if logs or self.fallback:
                     guard = np.zeros(B)
                 # fast path: every rollout within the smallest bound (NaN fails the test)
-                if np.abs(u).max() <= bmin and P.max() <= bmin and P.min() >= -bmin:
+                if np.abs(u).max() <= omin and P.max() <= bmin and P.min() >= -bmin:
                     ok = None
                 else:
                     umax = np.max(np.abs(u), axis=0)
-                    ok = (umax <= bound) & (np.max(P, axis=0) <= bound) & (np.min(P, axis=0) >= -bound)
+                    ok = (umax <= obound) & (np.max(P, axis=0) <= bound) & (np.min(P, axis=0) >= -bound)
                 if ok is not None and not ok.all():
                     badm = ~ok
                     if self.fallback:
@@ -429,9 +432,12 @@ class BatchSimulation:
                     else:
                         newly = badm & alive
                         for i in np.flatnonzero(newly):
-                            what = "its output" if not umax[i] <= bound[i] else "a weight"
-                            messages[i] = (f"network diverged at step {k} (t = {t:.2f} s): {what} is non-finite "
-                                           f"or beyond network.weight_bound = {bound[i]:g}; lower "
+                            if not umax[i] <= obound[i]:
+                                what = (f"its output u_n is non-finite or beyond network.output_bound = "
+                                        f"{obound[i]:g}")
+                            else:
+                                what = f"a weight is non-finite or beyond network.weight_bound = {bound[i]:g}"
+                            messages[i] = (f"network diverged at step {k} (t = {t:.2f} s): {what}; lower "
                                            "network.learning_rate or the controller gains, or set "
                                            "network.guard = \"fallback\"")
                         status[newly] = 1
@@ -618,6 +624,7 @@ def _out(W2, act, d2, h):
 PER_ROLLOUT_FIELDS = frozenset({
     "controller.a", "controller.b", "controller.c_v", "controller.c_w",
     "network.learning_rate", "network.init", "network.init_scale", "network.seed", "network.weight_bound",
+    "network.output_bound",
     "simulation.initial_pose", "simulation.seed",
 })
 
@@ -696,6 +703,7 @@ def rollout_arrays(configs, perturbations, trajectory) -> dict:
         c_v=[c.controller.c_v for c in cfgs], c_w=[c.controller.c_w for c in cfgs],
         hidden=c0.network.hidden, input_frame=c0.network.input_frame, order=c0.network.order,
         guard=c0.network.guard, weight_bound=[c.network.weight_bound for c in cfgs],
+        output_bound=[c.network.output_bound for c in cfgs],
         learning_rate=[c.network.learning_rate for c in cfgs],
         initial_pose=starts,
         noise=[p.noise if p.noisy else (0.0, 0.0) for p in perts],
