@@ -117,10 +117,13 @@ def test_sensitive_run_is_bit_identical_with_exact_exp():
 
 
 def test_divergence_marks_one_rollout_failed_and_spares_the_others():
-    cfgs = [_cfg(network={"learning_rate": 2.0}), _cfg(), _cfg(network={"learning_rate": 5.0})]
-    perts = [Perturbation(offset=(0.2, -0.15, math.radians(15))), Perturbation(), Perturbation()]
+    cfgs = [_cfg(network={"learning_rate": 2.0}), _cfg(), _cfg(network={"learning_rate": 5.0}),
+            _cfg(network={"weight_bound": 5.0, "learning_rate": 2.0})]  # the last one's weights cross their bound
+    perts = [Perturbation(offset=(0.2, -0.15, math.radians(15))), Perturbation(), Perturbation(),
+             Perturbation(offset=(0.2, -0.15, 0.26))]
     res = batch_from_configs(cfgs, perts).run(logs=True)
-    for i in (0, 2):
+    assert "a weight is non-finite or beyond network.weight_bound = 5;" in res.messages[3]
+    for i in (0, 2, 3):
         with pytest.raises(DivergenceError) as exc:
             single_rollout(cfgs[i], perts[i])
         step = int(str(exc.value).split("at step ")[1].split()[0])
@@ -128,7 +131,7 @@ def test_divergence_marks_one_rollout_failed_and_spares_the_others():
         assert res.messages[i] == str(exc.value)
         assert np.isnan(res.metrics["max_abs_ex_m"][i]) and res.metrics["steps"][i] == step
         assert len(res.results[i]) == step  # the log holds the steps before the failure, like the single loop
-    assert res.fail_step[0] > 0 and res.fail_step[2] > 0
+    assert res.fail_step[0] > 0 and res.fail_step[2] > 0 and res.fail_step[3] > 0
     single = single_rollout(cfgs[1], perts[1])
     _assert_same(res.results[1], single)
     _assert_metrics(res, 1, single.metrics())

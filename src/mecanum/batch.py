@@ -298,6 +298,7 @@ class BatchSimulation:
             obound = self.output_bound
             omin = float(obound.min())
             keep_before = self.fallback or logs
+            pbound = float(np.abs(P).max())  # an upper bound of every |weight| (see the guard)
             before = np.empty_like(P) if keep_before else None
             rr3 = np.empty((3, B))
             du_max = np.zeros((3, B))
@@ -417,10 +418,21 @@ class BatchSimulation:
                 # divergence guard (NeuralController._ok)
                 if logs or self.fallback:
                     guard = np.zeros(B)
-                # fast path: every rollout within the smallest bound (NaN fails the test)
-                if np.abs(u).max() <= omin and P.max() <= bmin and P.min() >= -bmin:
+                # Fast path: every rollout within the smallest bounds (NaN fails every test). For the
+                # weights an upper bound of max |p| is carried from step to step: each update moves a
+                # weight by at most max(|kk| max(1, |input|), |gg|) (|act| < 1), plus rounding; only
+                # when that bound reaches the smallest weight_bound is P itself scanned
+                # (docs/decisions.md#batch-guard).
+                step_max = max(np.abs(kk).max() * max(1.0, np.abs(i0).max(), np.abs(i1).max(), np.abs(i2).max()),
+                               np.abs(gg).max())
+                pbound = (pbound + step_max) * (1.0 + 1e-12)
+                if not pbound <= bmin:
+                    pbound = max(P.max(), -P.min())
+                guarded = False
+                if np.abs(u).max() <= omin and pbound <= bmin:
                     ok = None
                 else:
+                    guarded = True
                     umax = np.max(np.abs(u), axis=0)
                     ok = (umax <= obound) & (np.max(P, axis=0) <= bound) & (np.min(P, axis=0) >= -bound)
                 if ok is not None and not ok.all():
@@ -484,7 +496,8 @@ class BatchSimulation:
             effort += aw[0] + aw[1] + aw[2] + aw[3]
             np.maximum(wmax, wpk, out=wmax)
             if is_nn:
-                adu = np.abs(rr3 - u)
+                # u_r - u_n = -(u_n - u_r) = -s exactly, unless the guard or learn-then-act changed u_n
+                adu = np.abs(rr3 - u) if (guarded or self.learn_first) else np.abs(s)
                 np.maximum(du_max, adu, out=du_max)
                 # max_i |(J du)_i| = (|du_x| + |du_y| + l |du_w|) / r for this J (rows +-1, +-1, +-l)/r
                 np.maximum(dw_max, (adu[0] + adu[1] + lever * adu[2]) * inv_r, out=dw_max)
@@ -671,10 +684,11 @@ def _start_pose(cfg, traj, pert: Perturbation):
     return tuple(float(b) + float(o) for b, o in zip(base, pert.offset))
 
 
-def rollout_arrays(configs, perturbations, trajectory) -> dict:
+def rollout_arrays(configs, perturbations, trajectory, check: bool = True) -> dict:
     """Keyword arrays for :class:`BatchSimulation` from per-rollout configs and perturbations.
 
-    All configs must share :func:`structure_key` (checked); the first one gives the shared part.
+    All configs must share :func:`structure_key` (checked unless ``check`` is false, for callers
+    that built them so); the first one gives the shared part.
     """
     from .config import ConfigError
 
@@ -687,7 +701,7 @@ def rollout_arrays(configs, perturbations, trajectory) -> dict:
     if why:
         raise ConfigError(f"batch: cannot vectorise {why}")
     k0 = structure_key(c0)
-    for i, c in enumerate(cfgs[1:], 1):
+    for i, c in enumerate(cfgs[1:] if check else [], 1):
         if structure_key(c) != k0:
             diff = next(f"{s}.{n}" for (s, n, v), (_, _, w) in zip(k0, structure_key(c)) if v != w)
             raise ConfigError(f"batch: rollout {i} differs from rollout 0 in {diff}, which a batch must share")

@@ -562,7 +562,7 @@ def run_chunk(chunk: dict, logs: bool = False, exact_exp: bool = False):
     traj = build_trajectory(group)
     rows, results = [], []
     if batchable(group) is None:
-        kw = rollout_arrays([c for _, c, _ in items], [p for _, _, p in items], traj)
+        kw = rollout_arrays([c for _, c, _ in items], [p for _, _, p in items], traj, check=False)  # one group
         res = BatchSimulation(traj, build_robot(group), len(items), exact_exp=exact_exp, **kw).run(logs=logs)
         for (i, _c, _p), row, msg in zip(items, res.rows(), res.messages):
             rows.append({"rollout": i, "chunk": chunk["id"], "status": row.pop("status"),
