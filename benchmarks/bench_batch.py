@@ -1,6 +1,6 @@
 """Batch simulator benchmark: 10,000 rollouts of the default paper run, against the single loop.
 
-    python benchmarks/bench_batch.py [--rollouts 10000] [--baseline 20] [--path NAME]
+    python benchmarks/bench_batch.py [--rollouts 10000] [--baseline 20] [--workers 2] [--path NAME]
 
 Targets (issue 7): 10,000 rollouts of the default run (kinematic plant, the paper's network,
 summary metrics only) in <= 2 s; >= 50x faster per rollout than the single-robot simulator
@@ -8,6 +8,11 @@ in a loop (measured here, in the same run, on --baseline rollouts); peak memory 
 10,000-rollout run <= 1 GB (tracemalloc, in a separate run so its bookkeeping does not
 slow the timed one). Wall and CPU times are both printed: on a shared machine the CPU
 time of this process is the steadier figure. Best of --repeats timed runs.
+
+Timed three ways: one process (the batch simulator alone); --workers processes of a warm
+``ProcessPoolExecutor`` each running rollouts/workers (what ``mecanum sweep --workers N``
+does with its chunks, minus files); and ``mecanum sweep`` end to end (planning, worker
+start-up, chunk files, results.csv; no figures).
 """
 
 from __future__ import annotations
@@ -40,14 +45,50 @@ def _config(path: str | None):
         return config_from_dict({"trajectory": {"path": "circle"}}), "circle (default path missing)"
 
 
+_WORKER: dict = {}
+
+
+def _worker_run(path: str | None, batch: int) -> float:
+    """In a worker process: run ``batch`` rollouts of the benchmark's run; return the worst max error."""
+    if path not in _WORKER:
+        cfg, _ = _config(path)
+        traj = build_trajectory(cfg)
+        kw = rollout_arrays([cfg], None, traj)
+        _WORKER[path] = (traj, build_robot(cfg), {k: (v[0] if isinstance(v, list) else v) for k, v in kw.items()})
+    traj, robot, kw = _WORKER[path]
+    if batch == 0:
+        return 0.0
+    res = BatchSimulation(traj, robot, batch, **kw).run()
+    return float(np.max(res.metrics["max_position_error_m"]))
+
+
+def _sweep_end_to_end(path: str | None, rollouts: int, workers: int) -> float:
+    """Wall time of ``run_sweep`` for ``rollouts`` rollouts of the run (a grid over simulation.seed)."""
+    import tempfile
+
+    from mecanum.sweep import run_sweep, sweep_from_dict
+
+    base = {"trajectory": {"path": path}} if path else {}
+    sweep = sweep_from_dict({"sweep": {"name": "bench", "chunk_size": -(-rollouts // workers)}, "base": base,
+                             "grid": {"simulation.seed": {"range": [0, rollouts]}}})
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        run_sweep(sweep, d, workers=workers, overwrite=True, progress=False, figures=False, echo=lambda *a: None)
+        return time.perf_counter() - t0
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rollouts", type=int, default=10_000)
     ap.add_argument("--baseline", type=int, default=20, help="single-loop rollouts timed for the ratio")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--path", default=None, help="a named path instead of the default")
+    ap.add_argument("--workers", type=int, default=2, help="processes for the parallel timing")
+    ap.add_argument("--no-sweep", action="store_true", help="skip the end-to-end mecanum sweep timing")
     a = ap.parse_args(argv)
     cfg, label = _config(a.path)
+    if a.path is None and label != "default":
+        a.path = "circle"
     traj = build_trajectory(cfg)
     robot = build_robot(cfg)
     B = a.rollouts
@@ -71,13 +112,30 @@ def main(argv=None) -> None:
     wall, cpu = min(walls), min(cpus)
     per_batch = wall / B
 
-    singles = []
+    singles, scpus = [], []
     for i in range(a.baseline):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         single = run_config(cfg, trajectory=traj)
         singles.append(time.perf_counter() - t0)
+        scpus.append(time.process_time() - c0)
     per_single = statistics.median(singles)
+    per_single_cpu = statistics.median(scpus)
     diff = abs(res.metrics["max_position_error_m"][0] - single.metrics()["max_position_error_m"])
+
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    W = a.workers
+    shares = [B // W + (1 if i < B % W else 0) for i in range(W)]
+    with ProcessPoolExecutor(W, mp_context=multiprocessing.get_context("spawn")) as ex:
+        list(ex.map(_worker_run, [a.path] * W, [0] * W))  # warm: imports and the trajectory
+        pwalls = []
+        for _ in range(a.repeats):
+            t0 = time.perf_counter()
+            list(ex.map(_worker_run, [a.path] * W, shares))
+            pwalls.append(time.perf_counter() - t0)
+    pwall = min(pwalls)
+    sweep_wall = None if a.no_sweep else _sweep_end_to_end(a.path, B, W)
 
     tracemalloc.start()
     make().run()
@@ -87,9 +145,14 @@ def main(argv=None) -> None:
 
     print(f"batch, {B} rollouts:        wall {wall:7.3f} s (median {statistics.median(walls):.3f}), "
           f"cpu {cpu:7.3f} s   target <= 2 s")
-    print(f"batch, per rollout:           {1e6 * per_batch:9.1f} us")
+    print(f"batch, {B} rollouts, {W} processes (warm pool): wall {pwall:7.3f} s   target <= 2 s")
+    if sweep_wall is not None:
+        print(f"mecanum sweep end to end, {B} rollouts, --workers {W}: wall {sweep_wall:7.3f} s "
+              "(start-up, planning, chunk files included)")
+    print(f"batch, per rollout:           {1e6 * per_batch:9.1f} us   (one process)")
     print(f"single loop, per rollout:     {1e6 * per_single:9.1f} us   (median of {a.baseline})")
-    print(f"speed-up per rollout:         {per_single / per_batch:9.1f} x   target >= 50 x")
+    print(f"speed-up per rollout:         {per_single / per_batch:9.1f} x wall, "
+          f"{per_single_cpu / (cpu / B):.1f} x cpu   target >= 50 x")
     print(f"peak memory ({B} rollouts):  {peak / 2**20:9.1f} MB traced by tracemalloc, process max RSS "
           f"{rss:.0f} MB   target <= 1024 MB")
     print(f"batch vs single, max position error: |diff| = {diff:.2e} m")

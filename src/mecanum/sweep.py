@@ -617,12 +617,17 @@ def _write_chunk(out: Path, sweep: Sweep, params_of: dict, rows: list, cid: int)
     from .io import atomic_writer
 
     cols = _columns(sweep)
+    pcols, mcols = sweep.params, _METRIC_KEYS
     with atomic_writer(_chunk_path(out, cid)) as fh:
         w = csv.writer(fh)
         w.writerow(cols)
         for row in rows:
-            full = {**params_of[row["rollout"]], **row}
-            w.writerow([_fmt(full.get(c)) for c in cols])
+            p = params_of[row["rollout"]]
+            get = row.get
+            # floats go to csv as repr (shortest round-trip text); NaN and absent as empty cells
+            w.writerow([row["rollout"], row["chunk"], *[_fmt(p.get(c)) for c in pcols], row["status"],
+                        row["fail_step"], row["message"],
+                        *[None if (v := get(c)) is None or v != v else v for c in mcols]])
 
 
 def _read_chunk(path: Path, cols: list, expect: list[int]) -> list[list[str]] | None:
@@ -817,10 +822,11 @@ def summary_table(sweep: Sweep, results: list[dict], summary: dict) -> str:
     for p in sweep.params:
         if p in sweep.random:
             continue  # continuous draws: see the distributions and the figures
-        vals = []
+        vals: dict = {}
         for r in results:
-            if r[p] not in vals:
-                vals.append(r[p])
+            vals.setdefault(r[p], None)
+            if len(vals) > 12:
+                break
         if len(vals) > 12:
             continue
         lines += ["", f"{p:<30} {'median max pos mm':>18} {'failed':>7}"]
