@@ -92,13 +92,14 @@ def test_mixed_batch_each_rollout_equals_single_loop(exact_exp):
     {"simulation": {"integrator": "euler"}},
     {"robot": {"max_wheel_speed": 11.0}, "controller": {"type": "reference"}},
 ])
-def test_structural_settings_equal_single_loop(body):
+@pytest.mark.parametrize("exact_exp", [False, True])
+def test_structural_settings_equal_single_loop(body, exact_exp):
     cfgs = [_cfg(**body), _cfg(**body)]
     perts = [Perturbation(), Perturbation(offset=(0.15, -0.1, 0.2), noise=(0.003, 0.004))]
-    res = batch_from_configs(cfgs, perts).run(logs=True)
+    res = batch_from_configs(cfgs, perts, exact_exp=exact_exp).run(logs=True)
     for i in range(2):
         single = single_rollout(cfgs[i], perts[i])
-        _assert_same(res.results[i], single, f"{body} rollout {i}")
+        _assert_same(res.results[i], single, f"{body} rollout {i}", bitwise=exact_exp)
         _assert_metrics(res, i, single.metrics(), f"{body} rollout {i}")
 
 

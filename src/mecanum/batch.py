@@ -283,9 +283,10 @@ class BatchSimulation:
         expf = _exp_libm if self.exact_exp else np.exp
         uses_law = ctl in ("nn", "reference")
         sched = self.schedule
-        a0, a1, a2 = (self.a[:, i].copy() for i in range(3))
-        b0, b1, b2 = (self.b[:, i].copy() for i in range(3))
+        A3 = np.ascontiguousarray(self.a.T)  # (3, B) base gains
+        B3 = np.ascontiguousarray(self.b.T)  # (3, B) error slopes
         c_v, c_w = self.c_v, self.c_w
+        ER = np.empty((3, B))  # robot-frame errors of the measured pose (e_xR, e_yR, e_phi)
         if is_nn:
             P = np.ascontiguousarray(self.params.T)  # (n_par, B)
             W1 = P[: 3 * h].reshape(h, 3, B)
@@ -311,8 +312,7 @@ class BatchSimulation:
         lever = robot.lever
         mws = robot.max_wheel_speed
         R = self.wheel_radii
-        same_radius = bool(np.all(R == robot.wheel_radius))
-        rad = [R[:, i].copy() for i in range(4)]
+        R4 = robot.wheel_radius if bool(np.all(R == robot.wheel_radius)) else np.ascontiguousarray(R.T)
         exact = self.exact
         noise = self.noise
         if noise is not None:
@@ -323,6 +323,7 @@ class BatchSimulation:
             all_noisy = bool(noisy_mask.all())
         E = np.empty((3, B))  # true world-frame errors ex, ey, ephi of this step
         ex, ey, eph = E[0], E[1], E[2]
+        ME = E if noise is None else np.empty((3, B))  # world-frame errors of the measured pose
         e_max = np.zeros((3, B))
         e_sq = np.zeros((3, B))
         e_sum = np.zeros((3, B))
@@ -357,9 +358,10 @@ class BatchSimulation:
                     mx_ = np.where(noisy_mask, mx_, x)
                     my_ = np.where(noisy_mask, my_, y)
                     mph = np.where(noisy_mask, mph, phi)
-                mex = xd - mx_
-                mey = yd - my_
-                meph = wrap_angle_like_scalar(phd - mph)
+                np.subtract(xd, mx_, out=ME[0])
+                np.subtract(yd, my_, out=ME[1])
+                ME[2] = wrap_angle_like_scalar(phd - mph)
+                mex, mey, meph = ME[0], ME[1], ME[2]
                 mc, ms = np.cos(mph), np.sin(mph)
             if not math.isfinite(mx_.sum() + my_.sum() + mph.sum()) and not (
                     fin := np.isfinite(mx_) & np.isfinite(my_) & np.isfinite(mph)).all():
@@ -371,50 +373,53 @@ class BatchSimulation:
                 fail_step[bad] = k
                 alive &= ~bad
                 any_dead = True
-            # 3. controller: the reference law (ReferenceController.law), then the network
+            # 3. controller: the reference law (ReferenceController.law), then the network. The
+            # three error components sit in one (3, B) block so one call covers all three.
             if uses_law:
-                mexr = mc * mex + ms * mey
-                meyr = -ms * mex + mc * mey
+                np.multiply(mc, mex, out=ER[0])
+                ER[0] += ms * mey
+                np.multiply(-ms, mex, out=ER[1])
+                ER[1] += mc * mey
+                ER[2] = meph
                 if sched == "constant":
-                    k1, k2, k3 = a0, a1, a2
+                    KE = A3 * ER
                 elif sched == "error":
-                    k1 = a0 + b0 * np.abs(mexr)
-                    k2 = a1 + b1 * np.abs(meyr)
-                    k3 = a2 + b2 * np.abs(meph)
+                    KE = (A3 + B3 * np.abs(ER)) * ER
                 else:
-                    extra = c_v * abs(vd) + c_w * abs(omd)
-                    k1, k2, k3 = a0 + extra, a1 + extra, a2 + extra
-                vx_r = vd * np.cos(meph) + k1 * mexr
-                vy_r = vd * np.sin(meph) + k2 * meyr
-                om_r = omd + k3 * meph
+                    KE = (A3 + (c_v * abs(vd) + c_w * abs(omd))) * ER
+                vx_r = vd * np.cos(meph) + KE[0]
+                vy_r = vd * np.sin(meph) + KE[1]
+                om_r = omd + KE[2]
             if is_nn:
                 np.subtract(vd, vx_r, out=rr3[0])
                 np.negative(vy_r, out=rr3[1])
                 np.subtract(omd, om_r, out=rr3[2])
                 if self.world_input:
-                    i0, i1 = mex, mey
+                    XI = ME
                 else:
-                    i0, i1 = mexr, meyr
-                i2 = meph
+                    XI = ER
                 if keep_before:
                     before[...] = P
-                # FastNetwork.train_step: forward, cost, back-propagation, update (same order)
-                act = _sigmoid(W1[:, 0] * i0 + W1[:, 1] * i1 + W1[:, 2] * i2 + c1, expf)  # (h, B)
+                # FastNetwork.train_step: forward, cost, back-propagation, update, in its order (the
+                # reductions over an outer axis add the rows one after another, left to right)
+                act = _sigmoid(np.add.reduce(W1 * XI[None, :, :], axis=1) + c1, expf)  # (h, B)
                 u = _out(W2, act, d2, h)  # (3, B)
                 s = u - rr3
-                cost = 0.5 * (s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
-                back = W2[0] * s[0] + W2[1] * s[1] + W2[2] * s[2]  # (h, B)
+                cost = 0.5 * np.add.reduce(s * s, axis=0)
+                back = W2[0] * s[0]  # (h, B)
+                back += W2[1] * s[1]
+                back += W2[2] * s[2]
                 kk = al * (act * (1.0 - act) * back)
                 gg = al * s
-                W1[:, 0] -= kk * i0
-                W1[:, 1] -= kk * i1
-                W1[:, 2] -= kk * i2
+                for j in range(3):
+                    W1[:, j] -= kk * XI[j]
                 c1 -= kk
                 for r in range(3):
                     W2[r] -= gg[r] * act
                 d2 -= gg
                 if self.learn_first:
-                    u = _out(W2, _sigmoid(W1[:, 0] * i0 + W1[:, 1] * i1 + W1[:, 2] * i2 + c1, expf), d2, h)
+                    act2 = _sigmoid(np.add.reduce(W1 * XI[None, :, :], axis=1) + c1, expf)
+                    u = _out(W2, act2, d2, h)
                 # divergence guard (NeuralController._ok)
                 if logs or self.fallback:
                     guard = np.zeros(B)
@@ -423,8 +428,7 @@ class BatchSimulation:
                 # weight by at most max(|kk| max(1, |input|), |gg|) (|act| < 1), plus rounding; only
                 # when that bound reaches the smallest weight_bound is P itself scanned
                 # (docs/decisions.md#batch-guard).
-                step_max = max(np.abs(kk).max() * max(1.0, np.abs(i0).max(), np.abs(i1).max(), np.abs(i2).max()),
-                               np.abs(gg).max())
+                step_max = max(np.abs(kk).max() * max(1.0, np.abs(XI).max()), np.abs(gg).max())
                 pbound = (pbound + step_max) * (1.0 + 1e-12)
                 if not pbound <= bmin:
                     pbound = max(P.max(), -P.min())
@@ -516,13 +520,10 @@ class BatchSimulation:
                 log_rows.append((np.column_stack(cols), alive.copy()))
                 w_prev = Wh.copy()
             # 6. plant: true radii -> body twist (KinematicPlant._twist) -> SE(2) step
-            if same_radius:
-                rw = robot.wheel_radius
-                s0, s1, s2, s3 = Wh[0] * rw, Wh[1] * rw, Wh[2] * rw, Wh[3] * rw
-            else:
-                s0, s1, s2, s3 = Wh[0] * rad[0], Wh[1] * rad[1], Wh[2] * rad[2], Wh[3] * rad[3]
+            S = Wh * R4  # rim speeds
+            s0, s1, s2, s3 = S
             ns0 = -s0
-            tvx = 0.25 * (s0 + s1 + s2 + s3)
+            tvx = 0.25 * np.add.reduce(S, axis=0)
             tvy = 0.25 * (ns0 + s1 + s2 - s3)
             tom = 0.25 * (ns0 + s1 - s2 + s3) / lever
             if exact:  # integrate_twist_scalar

@@ -489,7 +489,8 @@ def _split(sweep: Sweep, params: dict):
 def plan_chunks(sweep: Sweep) -> list[dict]:
     """The sweep's chunks, deterministic: rollouts grouped by structural settings, then cut to chunk_size.
 
-    Each chunk is plain data: ``{"id", "base", "struct", "rollouts": [[index, per, pert, sample]]}``.
+    Each chunk is plain data: ``{"id", "base", "struct", "rollouts": [[index, per, pert, sample]]}``
+    (docs/decisions.md#sweep-chunks).
     """
     groups: dict = {}
     order = []
@@ -712,7 +713,8 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, resume: bool = Fals
 
 
 def _execute(todo: list, workers: int | None, dask: str | None):
-    """Yield (chunk id, rows) as chunks finish, here, in local processes, or on a Dask cluster."""
+    """Yield (chunk id, rows) as chunks finish, here, in local processes, or on a Dask cluster
+    (docs/decisions.md#sweep-workers)."""
     if not todo:
         return
     if dask:

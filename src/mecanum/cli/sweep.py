@@ -34,6 +34,13 @@ def run(args) -> int:
     sweep = load_sweep(args.sweep_file)
     out = args.out or f"sweeps/{sweep.name}"
     print(f"sweep {sweep.name!r}: {len(sweep)} rollouts, parameters: {', '.join(sweep.params) or '(none)'}")
-    run_sweep(sweep, out, workers=args.workers, resume=args.resume, dask=args.dask, overwrite=args.overwrite,
-              progress=not args.no_progress, figures=not args.no_figures)
+    try:
+        run_sweep(sweep, out, workers=args.workers, resume=args.resume, dask=args.dask, overwrite=args.overwrite,
+                  progress=not args.no_progress, figures=not args.no_figures)
+    except KeyboardInterrupt:
+        import sys
+
+        print(f"mecanum: the finished chunks are kept in {out}/chunks; finish the sweep with: "
+              f"mecanum sweep {args.sweep_file} --out {out} --resume", file=sys.stderr)
+        raise
     return 0
