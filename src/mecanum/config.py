@@ -118,7 +118,7 @@ class ControllerConfig:
                          choices=("constant", "error", "speed"))
     a: list = spec([3.0, 3.0, 3.0], "floats3", "1/s", "Base gains a_1, a_2, a_3 of K_1, K_2, K_3 (x, y, heading).",
                    lo=0, hi=1000, lo_open=True)
-    b: list = spec([20.0, 20.0, 20.0], "floats3", "1/(s m), 1/(s m), 1/(s rad)",
+    b: list = spec([5.0, 5.0, 5.0], "floats3", "1/(s m), 1/(s m), 1/(s rad)",
                    "Error slopes b_i of the `error` schedule: K_i = a_i + b_i |e_i|.", lo=0, hi=1e5)
     c_v: float = spec(5.0, "float", "1/m", "Speed coefficient of the `speed` schedule (gain per m/s of V_d).",
                       lo=0, hi=1e4)
@@ -169,6 +169,54 @@ class SimulationConfig:
                            "Kinematic pose integration: `exact` (SE(2) exponential) or `euler`.",
                            choices=("exact", "euler"))
     seed: int = spec(0, "int", "-", "Seed of every random perturbation in the run.", lo=0, hi=2**63 - 1)
+    on_bad_pose: str = spec("stop", "str", "-",
+                            "A non-finite or absurd measured pose: `stop` the run with an error naming the step, "
+                            "or `hold` (zero wheel speeds for that step, logged as pose_fault).",
+                            choices=("stop", "hold"))
+    max_pose_jump: float = spec(0.5, "float", "m",
+                                "A measured position farther than this from the previous good one counts as absurd.",
+                                lo=0, hi=1e6, lo_open=True)
+
+
+SCENARIO_NAMES = ("nominal", "offset", "noise", "lag_saturation", "wheel_mismatch", "push")
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """``[scenario]``: the benchmark's disturbances (docs/bench.md#scenarios); ``name`` picks one for a run."""
+
+    name: str = spec("nominal", "str", "-", "Scenario of a single run: " + ", ".join(f"`{n}`" for n in SCENARIO_NAMES)
+                     + ".", choices=SCENARIO_NAMES)
+    offset: list = spec([0.2, -0.15, 0.2617993877991494], "pose", "m, m, rad",
+                        "`offset`: start pose minus the path's first sample, world frame (default 15 deg).")
+    noise_xy: float = spec(0.002, "float", "m", "`noise`: standard deviation of the measured x and y.", lo=0, hi=1)
+    noise_phi: float = spec(0.003490658503988659, "float", "rad",
+                            "`noise`: standard deviation of the measured heading (default 0.2 deg).", lo=0, hi=1)
+    lag_tau: float = spec(0.05, "float", "s", "`lag_saturation`: first-order wheel actuator time constant.", lo=0,
+                          hi=10)
+    max_wheel_speed: float = spec(14.0, "float", "rad/s",
+                                  "`lag_saturation`: wheel-speed limit (14 rad/s bites on tight turns at 0.3 m/s).",
+                                  lo=0, hi=1e4, lo_open=True)
+    radius_mismatch: float = spec(0.03, "float", "-",
+                                  "`wheel_mismatch`: true left wheel radii are (1 + this) times the model's.",
+                                  lo=-0.5, hi=0.5)
+    push_distance: float = spec(0.05, "float", "m",
+                                "`push`: sudden displacement to the left of the path (negative: right).", lo=-1,
+                                hi=1)
+    push_at: float = spec(0.5, "float", "-", "`push`: when, as a fraction of the trajectory's duration.", lo=0,
+                          hi=1)
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """``[bench]``: the matrix `mecanum bench` runs (comma-separated names, docs/decisions.md#bench-lists)."""
+
+    controllers: str = spec("all", "str", "-", "Controllers, or `all` (every registered one).")
+    trajectories: str = spec("all", "str", "-", "Paths, or the groups `all`, `named`, `random`.")
+    profiles: str = spec("paper,arc_length", "str", "-", "Timing profiles: `paper`, `arc_length`.")
+    scenarios: str = spec("all", "str", "-", "Scenarios, or `all`.")
+    warmup_steps: int = spec(200, "int", "-", "Untimed control steps per controller before the timed runs.", lo=0,
+                             hi=100000)
 
 
 @dataclass(frozen=True)
@@ -179,6 +227,8 @@ class Config:
     ----------
     robot, trajectory, controller, network, simulation :
         The section objects (RobotConfig, ...), each defaulting to the paper's values.
+    scenario, bench :
+        The benchmark's disturbances and matrix (ScenarioConfig, BenchConfig; docs/bench.md).
     """
 
     robot: RobotConfig = field(default_factory=RobotConfig)
@@ -186,6 +236,8 @@ class Config:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     network: NetworkConfig = field(default_factory=NetworkConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
+    bench: BenchConfig = field(default_factory=BenchConfig)
 
     def replace(self, **changes) -> "Config":
         """A copy with fields changed, keyed ``"section.field"`` (validated like a file)."""
@@ -439,3 +491,18 @@ def errors_markdown() -> str:
     for what, msg, meaning in RUNTIME_ERRORS:
         lines.append(f"| {what} | `{msg}` | {meaning} |")
     return "\n".join(lines) + "\n"
+
+
+def check(path: str, value):
+    """Validate one API argument against the field table: ``check("trajectory.dt", 0.1)``.
+
+    Returns the normalised value; raises ConfigError naming ``path`` exactly as a
+    configuration file would. Public API functions use this so that the same rules hold
+    whether a value comes from TOML, the CLI or Python.
+    """
+    sec, _, name = path.partition(".")
+    cls = _sections().get(sec)
+    fields = {f.name: f for f in dataclasses.fields(cls)} if cls else {}
+    if name not in fields:
+        raise KeyError(f"no configuration field {path!r}")  # a programming error, not bad input
+    return validate_value(path, value, fields[name].metadata["spec"])

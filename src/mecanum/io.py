@@ -14,6 +14,15 @@ from pathlib import Path
 
 from .config import ConfigError
 
+def _file_mode() -> int:
+    """The mode a plain ``open()`` would give a new file (0666 less the umask)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+_MODE = _file_mode()
+
 __all__ = ["atomic_writer", "atomic_write_bytes", "prepare_output_dir", "staged_output"]
 
 
@@ -31,6 +40,7 @@ def atomic_writer(path, mode: str = "w", newline: str | None = ""):
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, _MODE)  # mkstemp makes 0600; results should read like any other file
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -67,7 +77,11 @@ def staged_output(out):
     out = Path(out)
     stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
     try:
-        yield stage
+        try:
+            yield stage
+        except BaseException as exc:
+            exc.add_note(f"nothing was written to {out}")
+            raise
         for f in sorted(stage.iterdir()):
             os.replace(f, out / f.name)
     finally:
