@@ -118,21 +118,21 @@ def test_sensitive_run_is_bit_identical_with_exact_exp():
 
 
 def test_divergence_marks_one_rollout_failed_and_spares_the_others():
-    cfgs = [_cfg(network={"learning_rate": 2.0}), _cfg(), _cfg(network={"learning_rate": 5.0}),
-            _cfg(network={"weight_bound": 5.0, "learning_rate": 2.0})]  # the last one's weights cross their bound
-    perts = [Perturbation(offset=(0.2, -0.15, math.radians(15))), Perturbation(), Perturbation(),
+    cfgs = [_cfg(network={"learning_rate": 5.0}), _cfg(), _cfg(network={"learning_rate": 10.0}),
+            _cfg(network={"weight_bound": 3.0, "learning_rate": 2.0})]  # the last one's weights cross their bound
+    perts = [Perturbation(), Perturbation(), Perturbation(offset=(0.05, 0.0, 0.0)),
              Perturbation(offset=(0.2, -0.15, 0.26))]
     res = batch_from_configs(cfgs, perts).run(logs=True)
-    assert "a weight is non-finite or beyond network.weight_bound = 5;" in res.messages[3]
+    assert "its output u_n is non-finite or beyond network.output_bound = 10;" in res.messages[0]
+    assert "a weight is non-finite or beyond network.weight_bound = 3;" in res.messages[3]
     for i in (0, 2, 3):
         with pytest.raises(DivergenceError) as exc:
             single_rollout(cfgs[i], perts[i])
         step = int(str(exc.value).split("at step ")[1].split()[0])
-        assert res.status_names()[i] == "diverged" and res.fail_step[i] == step
+        assert res.status_names()[i] == "diverged" and res.fail_step[i] == step > 0
         assert res.messages[i] == str(exc.value)
         assert np.isnan(res.metrics["max_abs_ex_m"][i]) and res.metrics["steps"][i] == step
         assert len(res.results[i]) == step  # the log holds the steps before the failure, like the single loop
-    assert res.fail_step[0] > 0 and res.fail_step[2] > 0 and res.fail_step[3] > 0
     single = single_rollout(cfgs[1], perts[1])
     _assert_same(res.results[1], single)
     _assert_metrics(res, 1, single.metrics())
@@ -150,17 +150,42 @@ def test_fallback_guard_equals_single_loop(exact_exp):
     assert res.metrics["guard_events"][0] == len(single.info["guard_events"])
 
 
-def test_non_finite_pose_marks_pose_error_like_the_single_loop():
-    """Gains far beyond the discrete loop's stability limit (K dt = 90) from an absurd start: the pose overflows."""
-    c = _cfg(controller={"type": "reference", "schedule": "constant", "a": [900.0, 900.0, 900.0]})
-    p = Perturbation(offset=(1e200, 0.0, 0.0))
-    with pytest.raises(PoseError) as exc:
-        single_rollout(c, p)
-    res = batch_from_configs([c, _cfg(controller={"type": "reference", "schedule": "constant"})], [p, Perturbation()]).run()
-    assert res.status_names() == ["pose_error", "ok"]
-    assert res.messages[0] == str(exc.value)
-    assert res.fail_step[0] == int(str(exc.value).split()[1].rstrip(":")) > 10
+def test_bad_measured_pose_marks_pose_error_like_the_single_loop():
+    """A measurement that jumps farther than simulation.max_pose_jump, or is not finite, stops the rollout."""
+    c = _cfg(controller={"type": "reference"})
+    perts = [Perturbation(noise=(0.3, 0.0)), Perturbation(), Perturbation(noise=(float("nan"), 0.0)),
+             Perturbation(noise=(0.3, 0.0))]
+    cfgs = [c, c, c, _cfg(controller={"type": "reference"}, simulation={"max_pose_jump": 5.0})]
+    res = batch_from_configs(cfgs, perts).run()
+    assert res.status_names() == ["pose_error", "ok", "pose_error", "ok"]
+    for i in (0, 2):
+        with pytest.raises(PoseError) as exc:
+            single_rollout(cfgs[i], perts[i])
+        assert res.messages[i] == str(exc.value)
+        assert res.fail_step[i] == int(str(exc.value).split()[1].rstrip(":"))
+    assert "jumped" in res.messages[0] and "is not finite" in res.messages[2]
     assert np.isnan(res.metrics["max_abs_ex_m"][0]) and np.isfinite(res.metrics["max_abs_ex_m"][1])
+    _assert_metrics(res, 3, single_rollout(cfgs[3], perts[3]).metrics())
+
+
+@pytest.mark.parametrize("scenario", ["nominal", "offset", "noise", "wheel_mismatch"])
+def test_configured_scenarios_equal_run_config(scenario):
+    """scenario.name (the benchmark's disturbances) is modelled by the batch as by run_config."""
+    cfgs = [_cfg(scenario={"name": scenario}), _cfg(scenario={"name": scenario, "radius_mismatch": -0.02,
+                                                              "offset": [0.1, 0.05, -0.1], "noise_xy": 0.004},
+                                                    simulation={"seed": 5})]
+    res = batch_from_configs(cfgs).run(logs=True)
+    for i, c in enumerate(cfgs):
+        single = run_config(c)
+        _assert_same(res.results[i], single, f"{scenario} {i}")
+        _assert_metrics(res, i, single.metrics(), f"{scenario} {i}")
+
+
+def test_scenarios_the_batch_cannot_model_are_refused():
+    for body in ({"scenario": {"name": "push"}}, {"scenario": {"name": "lag_saturation"}},
+                 {"simulation": {"on_bad_pose": "hold"}}):
+        with pytest.raises(ConfigError, match="batch: cannot vectorise"):
+            batch_from_configs([_cfg(**body)])
 
 
 def test_rollout_result_does_not_depend_on_batch_composition():

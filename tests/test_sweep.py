@@ -65,7 +65,7 @@ def test_example_sweep_runs_and_rows_equal_the_single_loop(tmp_path, capsys):
         m = single_rollout(cfg, pert).metrics()
         for key, v in m.items():
             assert math.isclose(rows[want][key], v, rel_tol=1e-12, abs_tol=1e-12), key
-    assert rows[31]["scenario"] == "wheel_radius" and pert.radius_error == (0.03, 0.0, 0.03, 0.0)
+    assert rows[31]["scenario"] == "wheel_mismatch" and cfg.scenario.name == "wheel_mismatch"
 
 
 @pytest.mark.parametrize("body,message", [
@@ -154,6 +154,22 @@ def test_single_loop_path_gives_the_batch_rows(monkeypatch, tmp_path):
         for key, v in b.items():
             if isinstance(v, float):
                 assert math.isclose(a[key], v, rel_tol=1e-12, abs_tol=1e-12), key
+
+
+def test_scenarios_the_batch_cannot_model_run_in_the_single_loop(tmp_path):
+    """push (and lag_saturation) run rollout by rollout, in the same chunks: rows equal run_config."""
+    from mecanum.config import config_from_dict
+    from mecanum.experiment import run_config
+
+    sweep = sweep_from_dict({"sweep": {"scenarios": ["nominal", "push", {"name": "tilt", "offset_phi": 0.1}]},
+                             "base": {"trajectory": {"path": "circle"}}})
+    run_sweep(sweep, tmp_path / "o", workers=1, progress=False, figures=False, echo=lambda *a: None)
+    rows = read_results(tmp_path / "o" / "results.csv")
+    assert [r["scenario"] for r in rows] == ["nominal", "push", "tilt"]
+    for r, name in zip(rows[:2], ("nominal", "push")):
+        m = run_config(config_from_dict({"trajectory": {"path": "circle"}, "scenario": {"name": name}})).metrics()
+        assert math.isclose(r["max_position_error_m"], m["max_position_error_m"], rel_tol=1e-12)
+    assert rows[2]["max_position_error_m"] != rows[0]["max_position_error_m"]
 
 
 def test_failed_rollouts_are_rows_not_crashes(tmp_path):

@@ -128,7 +128,7 @@ class BatchResult:
             row = {"status": STATUS[int(self.status[i])], "fail_step": int(self.fail_step[i])}
             for k in keys:
                 v = self.metrics[k][i]
-                row[k] = int(v) if k in ("steps", "guard_events") and np.isfinite(v) else float(v)
+                row[k] = int(v) if k in ("steps", "guard_events", "pose_faults") and np.isfinite(v) else float(v)
             out.append(row)
         return out
 
@@ -179,6 +179,9 @@ class BatchSimulation:
         single loop's ``Simulation.run(seed)``).
     wheel_radii : (4,) or (B, 4) or None
         True wheel radii (m, FL, FR, RL, RR); None = the robot's.
+    max_pose_jump : scalar or (B,)
+        A measured position farther than this (m) from the previous one stops the rollout
+        (``pose_error``), as the single loop's ``on_bad_pose = "stop"``.
     integrator : {"exact", "euler"}
     exact_exp : bool
         Compute the sigmoid's exp with Python's ``math.exp`` (as the single loop does) instead
@@ -191,7 +194,7 @@ class BatchSimulation:
                  a=(3.0, 3.0, 3.0), b=(20.0, 20.0, 20.0), c_v=5.0, c_w=1.0, hidden: int = 3, params=None,
                  learning_rate=1.0, input_frame: str = "robot", order: str = "act-then-learn", guard: str = "stop",
                  weight_bound=1e3, output_bound=10.0, initial_pose=None, noise=None, seeds=0, wheel_radii=None,
-                 integrator: str = "exact", exact_exp: bool = False):
+                 max_pose_jump=0.5, integrator: str = "exact", exact_exp: bool = False):
         from .config import ConfigError
 
         B = int(batch)
@@ -232,6 +235,7 @@ class BatchSimulation:
         self.seeds = np.broadcast_to(np.asarray(seeds, dtype=np.int64), (B,)).copy()
         r = robot.wheel_radius
         self.wheel_radii = _as_rows((r, r, r, r) if wheel_radii is None else wheel_radii, B, 4, "wheel_radii")
+        self.max_pose_jump = _as_rows(max_pose_jump, B, 0, "max_pose_jump")
         self.exact = integrator == "exact"
         self.exact_exp = bool(exact_exp)
 
@@ -336,6 +340,8 @@ class BatchSimulation:
         Wh = np.empty((4, B))  # commanded wheel speeds FL, FR, RL, RR
         log_rows = [] if logs else None
         w_prev = np.zeros((4, B))
+        jump2 = self.max_pose_jump ** 2  # (as the single loop: float(max_pose_jump) ** 2)
+        gx = gy = None
 
         for k in range(n):
             t = k * dt
@@ -363,16 +369,33 @@ class BatchSimulation:
                 ME[2] = wrap_angle_like_scalar(phd - mph)
                 mex, mey, meph = ME[0], ME[1], ME[2]
                 mc, ms = np.cos(mph), np.sin(mph)
-            if not math.isfinite(mx_.sum() + my_.sum() + mph.sum()) and not (
-                    fin := np.isfinite(mx_) & np.isfinite(my_) & np.isfinite(mph)).all():
+            # Simulation._measure: a non-finite measurement, or one that jumped farther than
+            # max_pose_jump from the previous (good) one, stops the rollout (on_bad_pose = "stop")
+            fin = None
+            if not math.isfinite(mx_.sum() + my_.sum() + mph.sum()):
+                fin = np.isfinite(mx_) & np.isfinite(my_) & np.isfinite(mph)
+            if k > 0:
+                ddx = mx_ - gx
+                ddy = my_ - gy
+                jumped = ddx * ddx + ddy * ddy > jump2
+                if jumped.any():
+                    fin = ~jumped if fin is None else fin & ~jumped
+            if fin is not None and not fin[alive].all():
                 bad = ~fin & alive
                 for i in np.flatnonzero(bad):
-                    messages[i] = (f"step {k}: measured pose ({mx_[i]}, {my_[i]}, {mph[i]}) is not finite; "
-                                   "no command sent")
+                    if np.isfinite(mx_[i]) and np.isfinite(my_[i]) and np.isfinite(mph[i]):
+                        problem = (f"jumped {math.hypot(ddx[i], ddy[i]):.3g} m from the previous measurement "
+                                   f"(simulation.max_pose_jump = {math.sqrt(jump2[i]):g} m)")
+                    else:
+                        problem = "is not finite"
+                    messages[i] = (f"step {k}: measured pose ({mx_[i]:.6g}, {my_[i]:.6g}, {mph[i]:.6g}) {problem}; "
+                                   "no command sent (set simulation.on_bad_pose = \"hold\" to stop the wheels and "
+                                   "go on)")
                 status[bad] = 2
                 fail_step[bad] = k
                 alive &= ~bad
                 any_dead = True
+            gx, gy = mx_, my_
             # 3. controller: the reference law (ReferenceController.law), then the network. The
             # three error components sit in one (3, B) block so one call covers all three.
             if uses_law:
@@ -511,7 +534,7 @@ class BatchSimulation:
             if logs:
                 cols = [np.full(B, t), x, y, phi, np.full(B, xd), np.full(B, yd), np.full(B, phd), np.full(B, vd),
                         np.full(B, omd), ex, ey, eph, cph * ex + sph * ey, -sph * ex + cph * ey, eph, vx, vy, om,
-                        *Wh]
+                        *Wh, np.zeros(B)]  # pose_fault: 0 (a bad pose stops the rollout)
                 if is_nn:
                     cols += [*rr3, *u, cost, guard, *before]
                 elif ctl == "reference":
@@ -573,6 +596,7 @@ class BatchSimulation:
         m["rms_position_error_m"] = np.sqrt(pos_sq / cnt)
         m["control_effort_rad"] = effort * dt
         m["max_abs_wheel_speed_radps"] = wmax.copy()
+        m["pose_faults"] = np.zeros(len(steps))
         if nn is not None:
             du_max, dw_max, cost_last, cost_max, guard_count = nn
             m["max_abs_dvx_mps"] = du_max[0].copy()
@@ -639,7 +663,8 @@ PER_ROLLOUT_FIELDS = frozenset({
     "controller.a", "controller.b", "controller.c_v", "controller.c_w",
     "network.learning_rate", "network.init", "network.init_scale", "network.seed", "network.weight_bound",
     "network.output_bound",
-    "simulation.initial_pose", "simulation.seed",
+    "simulation.initial_pose", "simulation.seed", "simulation.max_pose_jump",
+    "scenario.offset", "scenario.noise_xy", "scenario.noise_phi", "scenario.radius_mismatch",
 })
 
 
@@ -663,6 +688,10 @@ def batchable(cfg) -> str | None:
         return f"simulation.plant = {cfg.simulation.plant!r} (only the kinematic plant is vectorised)"
     if cfg.controller.type not in ("nn", "reference", "feedforward"):
         return f"controller.type = {cfg.controller.type!r} (the batch runs nn, reference and feedforward)"
+    if cfg.scenario.name not in BATCH_SCENARIOS:
+        return f"scenario.name = {cfg.scenario.name!r} (the batch models {', '.join(BATCH_SCENARIOS)})"
+    if cfg.simulation.on_bad_pose != "stop":
+        return "simulation.on_bad_pose = 'hold' (the batch stops a rollout at a bad pose)"
     return None
 
 
@@ -678,13 +707,33 @@ def _initial_params(cfg):
     return initial_params(n.hidden, n.init, n.init_scale, np.random.default_rng(n.seed))
 
 
-def _start_pose(cfg, traj, pert: Perturbation):
-    base = cfg.simulation.initial_pose
-    if base is None and pert.offset == (0.0, 0.0, 0.0):
-        return None
-    if base is None:
-        base = (float(traj.x[0]), float(traj.y[0]), float(traj.phi[0]))
-    return tuple(float(b) + float(o) for b, o in zip(base, pert.offset))
+#: Scenarios (``scenario.name``) the batch models; the others (actuator lag, pushes) run in the single loop.
+BATCH_SCENARIOS = ("nominal", "offset", "noise", "wheel_mismatch")
+
+
+def rollout_world(cfg, traj, pert: Perturbation):
+    """(start pose or None, noise or None, true wheel radii or None) of one rollout.
+
+    The configured scenario (:func:`mecanum.scenarios.setup`: its start pose, noise, true
+    radii) first, then the perturbation: its offset is added to that start (or to the path's
+    first sample), its noise replaces the scenario's, its radius errors scale the true radii.
+    Both loops take a rollout's world from here, so they agree by construction.
+    """
+    from .experiment import build_robot
+    from .scenarios import setup
+
+    sc = setup(cfg.scenario.name, cfg.scenario, traj, build_robot(cfg))
+    start = sc.initial_pose if sc.initial_pose is not None else cfg.simulation.initial_pose
+    if pert.offset != (0.0, 0.0, 0.0):
+        if start is None:
+            start = (float(traj.x[0]), float(traj.y[0]), float(traj.phi[0]))
+        start = tuple(float(b) + float(o) for b, o in zip(start, pert.offset))
+    noise = tuple(pert.noise) if pert.noisy else sc.noise
+    radii = sc.plant_options.get("wheel_radii")
+    if pert.radius_error != (0.0, 0.0, 0.0, 0.0):
+        base = radii if radii is not None else (cfg.robot.wheel_radius,) * 4
+        radii = tuple(b * (1.0 + e) for b, e in zip(base, pert.radius_error))
+    return start, noise, radii
 
 
 def rollout_arrays(configs, perturbations, trajectory, check: bool = True) -> dict:
@@ -709,11 +758,13 @@ def rollout_arrays(configs, perturbations, trajectory, check: bool = True) -> di
             diff = next(f"{s}.{n}" for (s, n, v), (_, _, w) in zip(k0, structure_key(c)) if v != w)
             raise ConfigError(f"batch: rollout {i} differs from rollout 0 in {diff}, which a batch must share")
     r = c0.robot.wheel_radius
-    starts = []
+    t0 = (float(trajectory.x[0]), float(trajectory.y[0]), float(trajectory.phi[0]))
+    starts, noises, radii = [], [], []
     for c, p in zip(cfgs, perts):
-        s = _start_pose(c, trajectory, p)
-        starts.append(s if s is not None else (float(trajectory.x[0]), float(trajectory.y[0]),
-                                               float(trajectory.phi[0])))
+        st, nz, rd = rollout_world(c, trajectory, p)
+        starts.append(st if st is not None else t0)
+        noises.append(nz if nz is not None else (0.0, 0.0))
+        radii.append(rd if rd is not None else (r, r, r, r))
     kw = dict(
         controller=c0.controller.type, schedule=c0.controller.schedule,
         a=[c.controller.a for c in cfgs], b=[c.controller.b for c in cfgs],
@@ -722,11 +773,8 @@ def rollout_arrays(configs, perturbations, trajectory, check: bool = True) -> di
         guard=c0.network.guard, weight_bound=[c.network.weight_bound for c in cfgs],
         output_bound=[c.network.output_bound for c in cfgs],
         learning_rate=[c.network.learning_rate for c in cfgs],
-        initial_pose=starts,
-        noise=[p.noise if p.noisy else (0.0, 0.0) for p in perts],
-        seeds=[c.simulation.seed for c in cfgs],
-        wheel_radii=[[r * (1.0 + e) for e in p.radius_error] for p in perts],
-        integrator=c0.simulation.integrator,
+        initial_pose=starts, noise=noises, seeds=[c.simulation.seed for c in cfgs], wheel_radii=radii,
+        max_pose_jump=[c.simulation.max_pose_jump for c in cfgs], integrator=c0.simulation.integrator,
     )
     if c0.controller.type == "nn":
         kw["params"] = [_initial_params(c) for c in cfgs]
@@ -746,27 +794,37 @@ def batch_from_configs(configs, perturbations=None, trajectory=None, exact_exp: 
 def single_rollout(cfg, perturbation: Perturbation | None = None, trajectory=None):
     """The same rollout by the single-robot loop (:class:`~mecanum.simulate.Simulation`): the oracle.
 
-    Returns the :class:`~mecanum.simulate.Result`; raises as the single loop does
-    (DivergenceError, PoseError). Works for any plant and controller (no vectorisation).
+    Without a perturbation this is exactly :func:`mecanum.experiment.run_config` (through
+    :func:`mecanum.scenarios.build_simulation`). Returns the :class:`~mecanum.simulate.Result`;
+    raises as the single loop does (DivergenceError, PoseError, PlantError). Works for any
+    plant, controller and scenario (no vectorisation).
     """
-    from .experiment import build_controller, build_plant, build_robot, build_trajectory
-    from .plants.kinematic import KinematicPlant
+    import dataclasses
+
+    from .config import ConfigError
+    from .experiment import build_controller, build_robot, build_trajectory
+    from .scenarios import build_simulation, setup
     from .simulate import Simulation
 
     p = perturbation or Perturbation()
-    robot = build_robot(cfg)
     traj = trajectory if trajectory is not None else build_trajectory(cfg)
-    if p.radius_error != (0.0, 0.0, 0.0, 0.0):
-        if cfg.simulation.plant != "kinematic":
-            from .config import ConfigError
+    ctl = build_controller(cfg)
+    if p == Perturbation():
+        return build_simulation(cfg, traj, ctl).run(cfg.simulation.seed)
+    if cfg.simulation.plant != "kinematic":
+        raise ConfigError("perturb.*: only the kinematic plant takes sweep perturbations; use scenario.* fields")
+    from .plants.kinematic import KinematicPlant
 
-            raise ConfigError("perturb.radius_error: only the kinematic plant models a wheel-radius error")
-        r = robot.wheel_radius
-        plant = KinematicPlant(robot, integrator=cfg.simulation.integrator,
-                               wheel_radii=[r * (1.0 + e) for e in p.radius_error])
-    else:
-        plant = build_plant(cfg, robot)
-    sim = Simulation(traj, build_controller(cfg), plant, robot, _start_pose(cfg, traj, p),
-                     noise=tuple(p.noise) if p.noisy else None)
+    model = build_robot(cfg)
+    sc = setup(cfg.scenario.name, cfg.scenario, traj, model)
+    if sc.max_wheel_speed is not None:
+        model = dataclasses.replace(model, max_wheel_speed=sc.max_wheel_speed)
+    start, noise, radii = rollout_world(cfg, traj, p)
+    options = dict(sc.plant_options)
+    if radii is not None:
+        options["wheel_radii"] = radii
+    plant = KinematicPlant(dataclasses.replace(model, max_wheel_speed=None), integrator=cfg.simulation.integrator,
+                           **options)
+    sim = Simulation(traj, ctl, plant, model, start, noise, on_bad_pose=cfg.simulation.on_bad_pose,
+                     max_pose_jump=cfg.simulation.max_pose_jump)
     return sim.run(cfg.simulation.seed)
-

@@ -4,7 +4,8 @@ A sweep file (TOML, docs/sweeps.md) names a base configuration and what to vary:
 
 ``[sweep]``
     ``base`` (a config TOML, relative to the sweep file), ``count`` (random samples),
-    ``chunk_size``, ``worst`` (rollouts drawn), ``trajectories`` and ``scenarios`` (lists).
+    ``chunk_size``, ``worst`` (rollouts drawn), ``trajectories`` and ``scenarios`` (lists;
+    a scenario is a ``scenario.name`` or a named table of ``perturb.*`` values).
 ``[base]``
     inline configuration tables laid over ``base`` (``[base.network]`` ...).
 ``[grid]``
@@ -38,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from .batch import PER_ROLLOUT_FIELDS, Perturbation, batchable, rollout_arrays, single_rollout
-from .config import ConfigError, config_from_dict, iter_fields, to_dict, validate_value
+from .config import SCENARIO_NAMES, ConfigError, config_from_dict, iter_fields, to_dict, validate_value
 
 __all__ = ["Sweep", "load_sweep", "sweep_from_dict", "plan_chunks", "run_chunk", "run_sweep", "PERTURB_FIELDS",
            "SCENARIOS", "read_results"]
@@ -59,13 +60,9 @@ PERTURB_FIELDS = {
     "radius_error_rr": ("-", -0.5, 0.5, "added to the rear-right wheel's relative radius error"),
 }
 
-#: Built-in scenarios (the benchmark suite's perturbations the batch can model), as perturb fields.
-SCENARIOS = {
-    "nominal": {},
-    "offset": {"offset_x": 0.2, "offset_y": -0.15, "offset_phi": math.radians(15.0)},
-    "noise": {"noise_xy": 0.002, "noise_phi": math.radians(0.2)},
-    "wheel_radius": {"radius_error_left": 0.03},
-}
+#: Named scenarios: the benchmark's (``scenario.name``, docs/bench.md#scenarios); the batch models
+#: nominal, offset, noise and wheel_mismatch, the others run rollout by rollout in the single loop.
+SCENARIOS = SCENARIO_NAMES
 
 _SWEEP_KEYS = {"base", "name", "count", "chunk_size", "worst", "trajectories", "scenarios"}
 _DISTS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "loguniform": ("low", "high"),
@@ -76,7 +73,7 @@ _METRIC_KEYS = [
     *[f"{s}_{ax}_{u}" for ax, u in (("ex", "m"), ("ey", "m"), ("ephi", "rad")) for s in ("max_abs", "rms", "mean", "iae")],
     "max_position_error_m", "rms_position_error_m", "control_effort_rad", "max_abs_wheel_speed_radps",
     "max_abs_dvx_mps", "max_abs_dvy_mps", "max_abs_domega_radps", "max_abs_wheel_speed_error_radps",
-    "final_cost", "max_cost", "guard_events",
+    "final_cost", "max_cost", "guard_events", "pose_faults",
 ]
 
 
@@ -253,7 +250,9 @@ class Sweep:
             lines.append("trajectories = [" + ", ".join(
                 _tv({"name": lab, **body}) for lab, body in self.trajectories) + "]")
         if self.scenarios != [None]:
-            lines.append("scenarios = [" + ", ".join(_tv({"name": lab, **body}) for lab, body in self.scenarios) + "]")
+            lines.append("scenarios = [" + ", ".join(
+                _tv(lab) if "scenario.name" in body else _tv({"name": lab, **{k[8:]: v for k, v in body.items()}})
+                for lab, body in self.scenarios) + "]")
         lines += ["", "[grid]"] + [f"{_tv(k)} = {_tv(v)}" for k, v in self.grid.items()]
         lines += ["", "[random]"] + [f"{_tv(k)} = {_tv(spec)}" for k, (spec, _v) in self.random.items()]
         for sec, body in self.base.items():
@@ -326,16 +325,17 @@ def _trajectory_axis(items) -> list:
 
 
 def _scenario_axis(items) -> list:
+    """[(label, overrides)]: a name sets ``scenario.name``; a table {name, perturb fields} sets perturbations."""
     if not isinstance(items, list) or not items:
         raise ConfigError("sweep.scenarios: must be a non-empty list of scenario names or tables")
     out, seen = [], set()
     for i, it in enumerate(items):
         where = f"sweep.scenarios[{i}]"
         if isinstance(it, str):
-            if it not in SCENARIOS:
-                raise ConfigError(f"{where}: unknown scenario {it!r}; built in: {', '.join(SCENARIOS)}"
-                                  f"{_close(it, SCENARIOS)}")
-            label, body = it, dict(SCENARIOS[it])
+            if it not in SCENARIO_NAMES:
+                raise ConfigError(f"{where}: unknown scenario {it!r}; valid: {', '.join(SCENARIO_NAMES)}"
+                                  f"{_close(it, SCENARIO_NAMES)}")
+            label, body = it, {"scenario.name": it}
         elif isinstance(it, dict):
             body = dict(it)
             label = body.pop("name", None)
@@ -345,7 +345,7 @@ def _scenario_axis(items) -> list:
                 if k not in PERTURB_FIELDS:
                     raise ConfigError(f"{where}.{k}: unknown perturbation{_close(k, PERTURB_FIELDS)}; "
                                       f"valid: {', '.join(PERTURB_FIELDS)}")
-            body = {k: _check_value(f"{where}.{k}", f"perturb.{k}", v) for k, v in body.items()}
+            body = {f"perturb.{k}": _check_value(f"{where}.{k}", f"perturb.{k}", v) for k, v in body.items()}
         else:
             raise ConfigError(f"{where}: must be a scenario name or a table (got {it!r})")
         if label in seen:
@@ -427,8 +427,8 @@ def sweep_from_dict(data: dict, base_dir: Path | None = None) -> Sweep:
     if scenarios != [None]:
         for lab, body in scenarios:
             for k in body:
-                if f"perturb.{k}" in swept:
-                    raise ConfigError(f"perturb.{k}: set both by scenario {lab!r} and by [grid]/[random]; choose one")
+                if k in swept:
+                    raise ConfigError(f"{k}: set both by scenario {lab!r} and by [grid]/[random]; choose one")
     sweep = Sweep(base, name, count, chunk_size, worst, trajectories, scenarios, grid, rand)
     for key, vals in grid.items():  # cross-field checks (e.g. an unknown path) once per structural value
         if not key.startswith("perturb.") and key not in PER_ROLLOUT_FIELDS:
@@ -473,7 +473,11 @@ def _split(sweep: Sweep, params: dict):
         lab = params["trajectory"]
         struct.update({f"trajectory.{k}": v for k, v in dict(sweep.trajectories)[lab].items()})
     if "scenario" in params:
-        pert.update(dict(sweep.scenarios)[params["scenario"]])
+        for key, v in dict(sweep.scenarios)[params["scenario"]].items():
+            if key.startswith("perturb."):
+                pert[key[8:]] = v
+            else:
+                struct[key] = v
     for key, v in params.items():
         if key in ("trajectory", "scenario"):
             continue
