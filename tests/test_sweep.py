@@ -96,7 +96,7 @@ def test_bad_sweep_file_exits_2_with_one_line(tmp_path, capsys, body, message):
 
 
 def test_resume_after_sigkill_equals_uninterrupted_run(tmp_path):
-    p = _write(tmp_path, SMALL.format(count=6, chunk=1, n_lr=4))  # 24 one-rollout chunks
+    p = _write(tmp_path, SMALL.format(count=8, chunk=1, n_lr=5))  # 40 one-rollout chunks
     killed = tmp_path / "killed"
     cmd = [sys.executable, "-m", "mecanum", "sweep", str(p), "--out", str(killed), "--workers", "1",
            "--no-figures", "--no-progress"]
@@ -109,7 +109,7 @@ def test_resume_after_sigkill_equals_uninterrupted_run(tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     before = {f.name: f.stat().st_mtime_ns for f in chunks.glob("chunk-*.csv")}
-    assert 3 <= len(before) < 24, "the sweep was not interrupted mid-run"
+    assert 3 <= len(before) < 40, "the sweep was not interrupted mid-run"
     assert not (killed / "results.csv").exists()
     sweep = load_sweep(p)
     run_sweep(sweep, killed, workers=1, resume=True, progress=False, figures=False, echo=lambda *a: None)
@@ -119,7 +119,7 @@ def test_resume_after_sigkill_equals_uninterrupted_run(tmp_path):
     run_sweep(sweep, whole, workers=1, progress=False, figures=False, echo=lambda *a: None)
     a = (killed / "results.csv").read_text().splitlines()
     b = (whole / "results.csv").read_text().splitlines()
-    assert len(a) == 25 and a == b  # row for row, nothing lost, nothing twice
+    assert len(a) == 41 and a == b  # row for row, nothing lost, nothing twice
 
 
 def test_resume_refuses_a_changed_sweep(tmp_path):
