@@ -728,7 +728,7 @@ def _execute(todo: list, workers: int | None, dask: str | None):
             raise ConfigError(f"--dask: needs the distributed extra: pip install 'mecanum[distributed]' ({exc})") from None
         try:
             client = Client(dask, timeout="10s")
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError) as exc:
             raise ConfigError(f"--dask: cannot reach a Dask scheduler at {dask} ({exc})") from None
         try:
             futures = {client.submit(run_chunk, ch, pure=False): ch["id"] for ch in todo}
