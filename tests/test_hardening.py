@@ -183,3 +183,9 @@ def test_errors_invariant_under_rigid_motion(g):
     r1 = mecanum.simulate(t1, mecanum.NeuralController(), initial_pose=p1)
     for col in ("exr", "eyr", "ephir"):
         assert np.allclose(r0[col], r1[col], atol=1e-9)
+
+
+def test_astronomical_pose_is_a_pose_error_not_an_overflow():
+    plant = KinematicPlant(pushes=[(0.5, 1e200, 0.0)])
+    with pytest.raises(PoseError, match="jumped"):
+        Simulation(circle(), ReferenceController(), plant, Robot()).run()

@@ -158,7 +158,8 @@ class Simulation:
         problem = None
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(phi)):
             problem = "is not finite"
-        elif self._good is not None and (x - self._good[0]) ** 2 + (y - self._good[1]) ** 2 > self.max_jump2:
+        elif self._good is not None and ((x - self._good[0]) * (x - self._good[0]) + (y - self._good[1])
+                                         * (y - self._good[1])) > self.max_jump2:  # products: inf, never OverflowError
             problem = (f"jumped {math.hypot(x - self._good[0], y - self._good[1]):.3g} m from the previous "
                        f"measurement (simulation.max_pose_jump = {math.sqrt(self.max_jump2):g} m)")
         if problem is None:
