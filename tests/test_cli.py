@@ -68,3 +68,9 @@ def test_divergence_is_a_clear_error(tmp_path):
     r = mecanum("run", "--config", str(f), "--out", str(tmp_path / "o"), "--no-figures", "--no-compare")
     assert r.returncode == 2 and "network diverged at step" in r.stderr and r.stderr.count("\n") == 1
     assert not any((tmp_path / "o").iterdir())  # nothing half written
+
+
+def test_video_option_checked_before_running(tmp_path):
+    r = mecanum("run", "--out", str(tmp_path / "o"), "--video", str(tmp_path / "v.avi"))
+    assert r.returncode == 2 and "--video: must end in .mp4 or .gif" in r.stderr
+    assert not (tmp_path / "o").exists()

@@ -24,6 +24,9 @@ def add_parser(sub) -> None:
     p.add_argument("--no-figures", action="store_true", help="skip the figures and the animation")
     p.add_argument("--no-animation", action="store_true", help="skip the animated GIF")
     p.add_argument("--no-compare", action="store_true", help="skip the comparison runs")
+    p.add_argument("--video", metavar="FILE", help="also render the run in the MuJoCo model to FILE.mp4 or FILE.gif "
+                                                   "(physics extra and offscreen GL; works for any plant)")
+    p.add_argument("--camera", choices=("chase", "top"), default="chase", help="video camera (default chase)")
     p.set_defaults(func=run)
 
 
@@ -48,6 +51,8 @@ def run(args) -> int:
         changes["scenario.name"] = args.scenario
     if changes:
         cfg = cfg.replace(**changes)
+    if args.video is not None:
+        _check_video(args.video)
     out = out_dir(args)
     traj = build_trajectory(cfg)
     t0 = time.perf_counter()
@@ -67,4 +72,36 @@ def run(args) -> int:
                       figures=not args.no_figures, animation=not (args.no_figures or args.no_animation))
     print_summary(cfg, result, rows, sim_s)
     print(f"\nwrote {out}/: {' '.join(files)}")
+    if args.video is not None:
+        _render(cfg, result, args.video, args.camera)
     return 0
+
+
+def _check_video(path: str) -> None:
+    """Refuse a video request that cannot succeed before anything runs."""
+    from pathlib import Path
+
+    from ..config import ConfigError
+
+    if Path(path).suffix.lower() not in (".mp4", ".gif"):
+        raise ConfigError(f"--video: must end in .mp4 or .gif (got {path!r})")
+    if not Path(path).resolve().parent.is_dir():
+        raise ConfigError(f"--video: folder {Path(path).resolve().parent} does not exist")
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        raise ConfigError("--video: needs the physics extra: pip install 'mecanum[video]'") from None
+
+
+def _render(cfg, result, path: str, camera: str) -> None:
+    from ..config import ConfigError
+    from ..experiment import build_robot
+    from ..plants.mujoco import params_from_config
+    from ..plants.mujoco_render import RenderUnavailable, render_video
+
+    try:
+        render_video(result, path, build_robot(cfg), params_from_config(cfg.physics), camera=camera,
+                     dt=cfg.trajectory.dt)
+    except RenderUnavailable as exc:
+        raise ConfigError(f"--video: the run's files are written, but no video: {exc}") from None
+    print(f"wrote {path}")
