@@ -13,61 +13,19 @@ Errors name the field path and the problem: ``trajectory.max_speed: must be > 0 
 from __future__ import annotations
 
 import dataclasses
-import difflib
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+
+from .fields import ConfigError, Spec, closest, spec, validate_value
 
 __all__ = [
     "ConfigError", "Config", "RobotConfig", "TrajectoryConfig", "ControllerConfig", "NetworkConfig",
     "SimulationConfig", "PidConfig", "HolonomicConfig", "MpcConfig", "PhysicsConfig", "load_config",
-    "config_from_dict", "to_toml", "markdown_table", "iter_fields",
+    "config_from_dict", "to_toml", "markdown_table", "iter_fields", "check", "to_dict",
+    # re-exported from .fields, where the checks live
+    "Spec", "spec", "validate_value",
 ]
-
-
-class ConfigError(ValueError):
-    """Bad input: a configuration value, a CLI option or an API argument. The message names the field."""
-
-
-@dataclass(frozen=True)
-class Spec:
-    """How one field is checked and documented."""
-
-    kind: str  # float, int, str, bool, pose, points, floats3
-    unit: str
-    description: str
-    lo: float | None = None
-    hi: float | None = None
-    lo_open: bool = False
-    hi_open: bool = False
-    choices: tuple[str, ...] | None = None
-    optional: bool = False
-
-    def range_text(self) -> str:
-        if self.choices:
-            return "one of " + ", ".join(self.choices)
-        if self.lo is None and self.hi is None:
-            return "any finite" if self.kind in ("float", "int", "pose", "floats3", "points") else ""
-        if self.hi is None:
-            return f"{'>' if self.lo_open else '>='} {_num(self.lo)}"
-        if self.lo is None:
-            return f"{'<' if self.hi_open else '<='} {_num(self.hi)}"
-        return f"in {'(' if self.lo_open else '['}{_num(self.lo)}, {_num(self.hi)}{')' if self.hi_open else ']'}"
-
-
-def _num(v: float) -> str:
-    return str(int(v)) if float(v).is_integer() and abs(v) < 1e15 else repr(v)
-
-
-def spec(default, kind, unit, description, *, lo=None, hi=None, lo_open=False, hi_open=False, choices=None,
-         optional=False):
-    """A dataclass field carrying its :class:`Spec`."""
-    s = Spec(kind, unit, description, lo, hi, lo_open, hi_open, tuple(choices) if choices else None, optional)
-    if isinstance(default, (list, dict)):
-        return field(default_factory=lambda d=default: type(d)(d), metadata={"spec": s})
-    return field(default=default, metadata={"spec": s})
 
 
 # --------------------------------------------------------------------------------------
@@ -376,96 +334,18 @@ def iter_fields():
             yield sec, f.name, default, f.metadata["spec"]
 
 
-def _closest(name: str, valid, list_all: bool = True) -> str:
-    """"; did you mean 'x'?" for the closest valid name, else (with list_all) the valid names."""
-    m = difflib.get_close_matches(str(name), list(valid), n=1, cutoff=0.5)
-    if m:
-        return f"; did you mean '{m[0]}'?"
-    return f"; valid: {', '.join(sorted(valid))}" if list_all else ""
-
-
-def _is_num(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _check_range(path: str, v: float, s: Spec) -> None:
-    unit = f" {s.unit}" if s.unit not in ("-", "") and "," not in s.unit else ""
-    bad = (not math.isfinite(v)) or (s.lo is not None and (v <= s.lo if s.lo_open else v < s.lo)) or (
-        s.hi is not None and (v >= s.hi if s.hi_open else v > s.hi))
-    if bad:
-        rng = s.range_text() if (s.lo is not None or s.hi is not None) else "finite"
-        raise ConfigError(f"{path}: must be {rng}{unit} (got {v!r})")
-
-
-def validate_value(path: str, value: Any, s: Spec) -> Any:
-    """Check one value against its Spec; return it normalised (floats as float). Raise ConfigError."""
-    if value is None:
-        if s.optional:
-            return None
-        raise ConfigError(f"{path}: must be set")
-    k = s.kind
-    if k == "float":
-        if not _is_num(value):
-            raise ConfigError(f"{path}: must be a number (got {type(value).__name__} {value!r})")
-        value = float(value)
-        _check_range(path, value, s)
-        return value
-    if k == "int":
-        if isinstance(value, float) and value.is_integer():
-            value = int(value)
-        if not isinstance(value, int) or isinstance(value, bool):
-            raise ConfigError(f"{path}: must be an integer (got {type(value).__name__} {value!r})")
-        _check_range(path, value, s)
-        return value
-    if k == "bool":
-        if not isinstance(value, bool):
-            raise ConfigError(f"{path}: must be true or false (got {value!r})")
-        return value
-    if k == "str":
-        if not isinstance(value, str):
-            raise ConfigError(f"{path}: must be a string (got {type(value).__name__} {value!r})")
-        if s.choices and value not in s.choices:
-            raise ConfigError(f"{path}: must be one of {', '.join(s.choices)} (got {value!r})"
-                              f"{_closest(value, s.choices, False)}")
-        return value
-    if k in ("pose", "floats3"):
-        if not (isinstance(value, (list, tuple)) and len(value) == 3 and all(_is_num(x) for x in value)):
-            what = "[x, y, phi]" if k == "pose" else "a list of 3 numbers"
-            raise ConfigError(f"{path}: must be {what} (got {value!r})")
-        out = [float(x) for x in value]
-        for i, x in enumerate(out):
-            if k == "pose":
-                if not math.isfinite(x):
-                    raise ConfigError(f"{path}[{i}]: must be finite (got {x!r})")
-            else:
-                _check_range(f"{path}[{i}]", x, s)
-        return out
-    if k == "points":
-        if not isinstance(value, (list, tuple)) or not all(
-                isinstance(p, (list, tuple)) and len(p) == 2 and all(_is_num(x) for x in p) for p in value):
-            raise ConfigError(f"{path}: must be a list of [x, y] pairs of numbers")
-        if len(value) < 2:
-            raise ConfigError(f"{path}: needs at least 2 points for a curve (got {len(value)})")
-        out = [[float(p[0]), float(p[1])] for p in value]
-        for i, p in enumerate(out):
-            if not all(math.isfinite(x) for x in p):
-                raise ConfigError(f"{path}[{i}]: must be finite (got {p!r})")
-        return out
-    raise AssertionError(f"unknown kind {k}")  # pragma: no cover - a programming error
-
-
 def _check_cross(cfg: Config) -> None:
     """Checks that involve more than one field."""
     from .controllers import names as controller_names
 
     if cfg.controller.type not in controller_names():
         raise ConfigError(f"controller.type: must be one of {', '.join(controller_names())} "
-                          f"(got {cfg.controller.type!r}){_closest(cfg.controller.type, controller_names(), False)}")
+                          f"(got {cfg.controller.type!r}){closest(cfg.controller.type, controller_names(), False)}")
     if cfg.trajectory.control_points is None:
         from .paths import names as path_names
 
         if cfg.trajectory.path not in path_names():
-            raise ConfigError(f"trajectory.path: unknown path {cfg.trajectory.path!r}{_closest(cfg.trajectory.path, path_names())}")
+            raise ConfigError(f"trajectory.path: unknown path {cfg.trajectory.path!r}{closest(cfg.trajectory.path, path_names())}")
 
 
 def config_from_dict(data: dict) -> Config:
@@ -476,7 +356,7 @@ def config_from_dict(data: dict) -> Config:
     built = {}
     for sec, body in data.items():
         if sec not in sections:
-            raise ConfigError(f"{sec}: unknown section{_closest(sec, sections)}")
+            raise ConfigError(f"{sec}: unknown section{closest(sec, sections)}")
         if not isinstance(body, dict):
             raise ConfigError(f"{sec}: must be a table [{sec}] (got {type(body).__name__})")
     for sec, cls in sections.items():
@@ -484,7 +364,7 @@ def config_from_dict(data: dict) -> Config:
         fields = {f.name: f for f in dataclasses.fields(cls)}
         for key in body:
             if key not in fields:
-                raise ConfigError(f"{sec}.{key}: unknown key{_closest(key, fields)}")
+                raise ConfigError(f"{sec}.{key}: unknown key{closest(key, fields)}")
         kwargs = {key: validate_value(f"{sec}.{key}", val, fields[key].metadata["spec"]) for key, val in body.items()}
         built[sec] = cls(**kwargs)
     cfg = Config(**built)
@@ -547,66 +427,6 @@ def markdown_table() -> str:
         d = "unset" if default is None else _toml_value(default)
         rows.append(f"| `{sec}.{name}` | {s.kind} | {s.unit} | {s.range_text()} | `{d}` | {s.description} |")
     return "\n".join(rows) + "\n"
-
-
-#: Examples of bad input, one per kind of error the validator reports: (what, the input as a
-#: partial configuration, what it means / what to do). README's "errors and what they mean" is
-#: generated from these by running each through the validator (tools/gen_docs.py).
-ERROR_EXAMPLES = [
-    ("a value out of range", {"trajectory": {"max_speed": -1.0}},
-     "the field's range and unit are in docs/configuration.md"),
-    ("NaN or inf", {"network": {"learning_rate": float("nan")}}, "every number must be finite"),
-    ("a wrong type", {"robot": {"track": "wide"}}, "write a number (TOML: 0.27, not \"0.27\")"),
-    ("a whole number expected", {"network": {"hidden": 2.5}}, "counts and seeds are integers"),
-    ("an unknown key", {"trajectory": {"max_sped": 0.3}}, "a typo: the closest valid name is suggested"),
-    ("an unknown section", {"trajectry": {}}, "the valid sections are the headings of docs/configuration.md"),
-    ("a choice not offered", {"trajectory": {"profile": "papr"}}, "the valid choices are listed"),
-    ("too few control points", {"trajectory": {"control_points": [[0, 0]]}}, "a curve needs at least 2 points"),
-    ("a point not finite", {"trajectory": {"control_points": [[0, 0], [1, float("inf")]]}},
-     "the index of the offending point is given"),
-    ("a malformed pose", {"simulation": {"initial_pose": [0, 0]}}, "three numbers: x (m), y (m), phi (rad)"),
-    ("an unknown controller", {"controller": {"type": "pid2"}}, "registered controllers are listed"),
-    ("an unknown path", {"trajectory": {"path": "circel"}}, "named paths are listed; or give control_points"),
-]
-
-#: Errors raised at run time rather than by the loader: (what, message shape, what to do).
-RUNTIME_ERRORS = [
-    ("a degenerate path", "trajectory.control_points: the path has zero length (all points coincide)",
-     "move the points apart; a cusp (zero speed inside the curve) is refused the same way, with its location"),
-    ("a path needing too many steps", "trajectory: would need 1e+09 control steps (limit 2000000)",
-     "raise dt or max_speed, or shorten the path"),
-    ("a diverging network", "network diverged at step 12 (t = 1.20 s): its output u_n is non-finite or beyond "
-     "network.output_bound = 10; ...", "lower network.learning_rate or the gains, or set network.guard = \"fallback\""),
-    ("a non-finite measured pose", "step 40: measured pose (nan, 0.1, 0.0) is not finite; no command sent",
-     "the sensor (or a plant) produced NaN; nothing reached the wheels"),
-    ("an output folder in use", "--out: runs/paper already holds files; choose another folder or pass --overwrite",
-     "results are never overwritten silently"),
-]
-
-
-def error_examples() -> list[tuple[str, str, str]]:
-    """(what, the validator's actual one-line message, meaning) for every ERROR_EXAMPLES entry."""
-    rows = []
-    for what, data, meaning in ERROR_EXAMPLES:
-        try:
-            config_from_dict(data)
-        except ConfigError as exc:
-            rows.append((what, str(exc), meaning))
-        else:  # pragma: no cover - a broken example is a bug caught by the docs test
-            raise AssertionError(f"ERROR_EXAMPLES entry {what!r} was accepted")
-    return rows
-
-
-def errors_markdown() -> str:
-    """README's error table: loader messages produced live by the validator, then run-time errors."""
-    lines = ["Every one of these exits with status 2 from the CLI (one line on stderr) and raises "
-             "`mecanum.ConfigError` (a `ValueError`) or the named error from the API. Internal errors "
-             "exit with 1.", "", "| input | message | meaning |", "|---|---|---|"]
-    for what, msg, meaning in error_examples():
-        lines.append(f"| {what} | `{msg}` | {meaning} |")
-    for what, msg, meaning in RUNTIME_ERRORS:
-        lines.append(f"| {what} | `{msg}` | {meaning} |")
-    return "\n".join(lines) + "\n"
 
 
 def check(path: str, value):

@@ -1,0 +1,136 @@
+"""Field specifications and the checks behind every configuration value, option and argument.
+
+A :class:`Spec` says a field's kind, unit, range and description; :func:`validate_value`
+checks one value against it and names the field in the error (``trajectory.max_speed: must be
+in (0, 10] m/s (got -1.0)``). The table of fields itself is in :mod:`mecanum.config`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["ConfigError", "Spec", "spec", "validate_value", "closest"]
+
+
+class ConfigError(ValueError):
+    """Bad input: a configuration value, a CLI option or an API argument. The message names the field."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    """How one field is checked and documented."""
+
+    kind: str  # float, int, str, bool, pose, points, floats3
+    unit: str
+    description: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[str, ...] | None = None
+    optional: bool = False
+
+    def range_text(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(self.choices)
+        if self.lo is None and self.hi is None:
+            return "any finite" if self.kind in ("float", "int", "pose", "floats3", "points") else ""
+        if self.hi is None:
+            return f"{'>' if self.lo_open else '>='} {_num(self.lo)}"
+        if self.lo is None:
+            return f"{'<' if self.hi_open else '<='} {_num(self.hi)}"
+        return f"in {'(' if self.lo_open else '['}{_num(self.lo)}, {_num(self.hi)}{')' if self.hi_open else ']'}"
+
+
+def _num(v: float) -> str:
+    return str(int(v)) if float(v).is_integer() and abs(v) < 1e15 else repr(v)
+
+
+def spec(default, kind, unit, description, *, lo=None, hi=None, lo_open=False, hi_open=False, choices=None,
+         optional=False):
+    """A dataclass field carrying its :class:`Spec`."""
+    s = Spec(kind, unit, description, lo, hi, lo_open, hi_open, tuple(choices) if choices else None, optional)
+    if isinstance(default, (list, dict)):
+        return field(default_factory=lambda d=default: type(d)(d), metadata={"spec": s})
+    return field(default=default, metadata={"spec": s})
+
+
+def closest(name: str, valid, list_all: bool = True) -> str:
+    """"; did you mean 'x'?" for the closest valid name, else (with list_all) the valid names."""
+    m = difflib.get_close_matches(str(name), list(valid), n=1, cutoff=0.5)
+    if m:
+        return f"; did you mean '{m[0]}'?"
+    return f"; valid: {', '.join(sorted(valid))}" if list_all else ""
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _check_range(path: str, v: float, s: Spec) -> None:
+    unit = f" {s.unit}" if s.unit not in ("-", "") and "," not in s.unit else ""
+    bad = (not math.isfinite(v)) or (s.lo is not None and (v <= s.lo if s.lo_open else v < s.lo)) or (
+        s.hi is not None and (v >= s.hi if s.hi_open else v > s.hi))
+    if bad:
+        rng = s.range_text() if (s.lo is not None or s.hi is not None) else "finite"
+        raise ConfigError(f"{path}: must be {rng}{unit} (got {v!r})")
+
+
+def validate_value(path: str, value: Any, s: Spec) -> Any:
+    """Check one value against its Spec; return it normalised (floats as float). Raise ConfigError."""
+    if value is None:
+        if s.optional:
+            return None
+        raise ConfigError(f"{path}: must be set")
+    k = s.kind
+    if k == "float":
+        if not _is_num(value):
+            raise ConfigError(f"{path}: must be a number (got {type(value).__name__} {value!r})")
+        value = float(value)
+        _check_range(path, value, s)
+        return value
+    if k == "int":
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise ConfigError(f"{path}: must be an integer (got {type(value).__name__} {value!r})")
+        _check_range(path, value, s)
+        return value
+    if k == "bool":
+        if not isinstance(value, bool):
+            raise ConfigError(f"{path}: must be true or false (got {value!r})")
+        return value
+    if k == "str":
+        if not isinstance(value, str):
+            raise ConfigError(f"{path}: must be a string (got {type(value).__name__} {value!r})")
+        if s.choices and value not in s.choices:
+            raise ConfigError(f"{path}: must be one of {', '.join(s.choices)} (got {value!r})"
+                              f"{closest(value, s.choices, False)}")
+        return value
+    if k in ("pose", "floats3"):
+        if not (isinstance(value, (list, tuple)) and len(value) == 3 and all(_is_num(x) for x in value)):
+            what = "[x, y, phi]" if k == "pose" else "a list of 3 numbers"
+            raise ConfigError(f"{path}: must be {what} (got {value!r})")
+        out = [float(x) for x in value]
+        for i, x in enumerate(out):
+            if k == "pose":
+                if not math.isfinite(x):
+                    raise ConfigError(f"{path}[{i}]: must be finite (got {x!r})")
+            else:
+                _check_range(f"{path}[{i}]", x, s)
+        return out
+    if k == "points":
+        if not isinstance(value, (list, tuple)) or not all(
+                isinstance(p, (list, tuple)) and len(p) == 2 and all(_is_num(x) for x in p) for p in value):
+            raise ConfigError(f"{path}: must be a list of [x, y] pairs of numbers")
+        if len(value) < 2:
+            raise ConfigError(f"{path}: needs at least 2 points for a curve (got {len(value)})")
+        out = [[float(p[0]), float(p[1])] for p in value]
+        for i, p in enumerate(out):
+            if not all(math.isfinite(x) for x in p):
+                raise ConfigError(f"{path}[{i}]: must be finite (got {p!r})")
+        return out
+    raise AssertionError(f"unknown kind {k}")  # pragma: no cover - a programming error
