@@ -206,6 +206,58 @@ def test_summary_only_run_matches_logged_run():
         np.testing.assert_array_equal(a.metrics[key], b.metrics[key])
 
 
+def test_bare_batch_simulation_equals_simulate_with_default_controller():
+    """BatchSimulation's defaults are the default controller's: (b was (20, 20, 20) against the config's 5)."""
+    from mecanum.controllers.neural import NeuralController
+    from mecanum.metrics import tracking_metrics
+    from mecanum.robot import Robot
+    from mecanum.simulate import simulate
+
+    traj = build_trajectory(_cfg())
+    single = simulate(traj, NeuralController())
+    res = BatchSimulation(traj, Robot(), 1).run()
+    want = tracking_metrics(single, Robot())
+    assert set(res.metrics) == set(want)
+    _assert_metrics(res, 0, want)
+    _assert_same(BatchSimulation(traj, Robot(), 1).run(logs=True).results[0], single)
+
+
+def test_batch_defaults_are_the_config_tables():
+    import inspect
+
+    from mecanum.config import iter_fields
+
+    defaults = {f"{sec}.{name}": d for sec, name, d, _s in iter_fields()}
+    field_of = {"controller": "controller.type", "schedule": "controller.schedule", "a": "controller.a",
+                "b": "controller.b", "c_v": "controller.c_v", "c_w": "controller.c_w", "hidden": "network.hidden",
+                "learning_rate": "network.learning_rate", "input_frame": "network.input_frame",
+                "order": "network.order", "guard": "network.guard", "weight_bound": "network.weight_bound",
+                "output_bound": "network.output_bound", "seeds": "simulation.seed",
+                "max_pose_jump": "simulation.max_pose_jump", "integrator": "simulation.integrator"}
+    params = inspect.signature(BatchSimulation).parameters
+    for arg, key in field_of.items():
+        got = params[arg].default
+        assert (list(got) if isinstance(got, tuple) else got) == defaults[key], arg
+
+
+def test_metrics_use_the_configured_robot():
+    """A robot other than the paper's: every summary metric of a batch row equals the single loop's
+    (tracking_metrics with that robot: J of the wheel-speed deviation, effort, wheel speeds)."""
+    from mecanum.metrics import tracking_metrics
+
+    robot = {"wheel_radius": 0.05, "wheelbase": 0.5, "track": 0.4}
+    cfgs = [_cfg(robot=robot), _cfg(robot=robot, network={"learning_rate": 0.5}, simulation={"seed": 2})]
+    perts = [Perturbation(offset=(0.1, -0.05, 0.2)), Perturbation(noise=(0.002, 0.003), radius_error=(0.02, 0, 0, 0))]
+    res = batch_from_configs(cfgs, perts).run()
+    model = build_robot(cfgs[0])
+    assert model.wheel_radius == 0.05
+    for i, (c, p) in enumerate(zip(cfgs, perts)):
+        want = tracking_metrics(single_rollout(c, p), model)
+        assert set(res.metrics) == set(want)
+        assert want["max_abs_wheel_speed_error_radps"] > 0
+        _assert_metrics(res, i, want, f"rollout {i}")
+
+
 def test_bad_batch_arguments_raise_config_error():
     cfg = _cfg()
     traj, robot = build_trajectory(cfg), build_robot(cfg)

@@ -139,11 +139,13 @@ def test_worker_processes_give_the_same_rows(tmp_path):
     assert (tmp_path / "one" / "results.csv").read_text() == (tmp_path / "two" / "results.csv").read_text()
 
 
-def test_single_loop_path_gives_the_batch_rows(monkeypatch, tmp_path):
-    """Groups the batch cannot take (physics, other controllers) run one by one: same rows."""
+@pytest.mark.parametrize("robot", ["", "[base.robot]\nwheel_radius = 0.05\nwheelbase = 0.5\ntrack = 0.4\n"])
+def test_single_loop_path_gives_the_batch_rows(monkeypatch, tmp_path, robot):
+    """Groups the batch cannot take (physics, other controllers) run one by one: same rows, every
+    metric, also for a robot other than the paper's (the wheel-speed deviation by its J)."""
     import mecanum.sweep as sw
 
-    sweep = load_sweep(_write(tmp_path, SMALL.format(count=2, chunk=8, n_lr=2)))
+    sweep = load_sweep(_write(tmp_path, SMALL.format(count=2, chunk=8, n_lr=2) + robot))
     chunk = plan_chunks(sweep)[0]
     batch_rows = run_chunk(chunk)
     monkeypatch.setattr(sw, "batchable", lambda cfg: "forced")
@@ -151,6 +153,7 @@ def test_single_loop_path_gives_the_batch_rows(monkeypatch, tmp_path):
     assert len(batch_rows) == len(loop_rows) == 4
     for a, b in zip(batch_rows, loop_rows):
         assert a["rollout"] == b["rollout"] and a["status"] == b["status"] == "ok"
+        assert set(a) == set(b)
         for key, v in b.items():
             if isinstance(v, float):
                 assert math.isclose(a[key], v, rel_tol=1e-12, abs_tol=1e-12), key

@@ -16,8 +16,9 @@ depend on which batch or chunk it ran in (docs/decisions.md#batch-independence).
 
 A rollout whose network diverges (guard ``stop``) or whose measured pose turns non-finite
 is marked failed with the step, the way the single loop raises at that step; the others
-go on. Summary metrics are accumulated step by step (the definitions of
-:func:`mecanum.metrics.tracking_metrics`), so no per-step log is kept unless asked for.
+go on. Summary metrics are accumulated step by step and finished by
+:func:`mecanum.metrics.metrics_from_sums` (the definitions :func:`mecanum.metrics.tracking_metrics`
+shares), so no per-step log is kept unless asked for.
 """
 
 from __future__ import annotations
@@ -27,7 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .config import ConfigError, ControllerConfig, NetworkConfig, SimulationConfig
 from .controllers.network import param_names
+from .metrics import metrics_from_sums
 from .simulate import BASE_COLUMNS, Result
 
 __all__ = ["BatchSimulation", "BatchResult", "Perturbation", "STATUS", "wrap_angle_like_scalar",
@@ -39,6 +42,9 @@ _FOUR_PI = 4.0 * math.pi
 #: Status codes of a rollout: finished, network diverged (guard "stop"), measured pose non-finite.
 STATUS = ("ok", "diverged", "pose_error")
 _PLANT_COLUMNS = ("w_fl_act", "w_fr_act", "w_rl_act", "w_rr_act")
+# BatchSimulation's defaults are the config table's (never repeated literals), so a bare
+# BatchSimulation(traj, robot, B) runs the same loop as the default configuration.
+_CTL, _NET, _SIM = ControllerConfig(), NetworkConfig(), SimulationConfig()
 
 
 def wrap_angle_like_scalar(a: np.ndarray) -> np.ndarray:
@@ -149,6 +155,9 @@ def _as_rows(value, b: int, width: int, name: str) -> np.ndarray:
 class BatchSimulation:
     """B rollouts of one trajectory, advanced together.
 
+    Every default is the configuration table's (:class:`~mecanum.config.ControllerConfig`,
+    :class:`~mecanum.config.NetworkConfig`, :class:`~mecanum.config.SimulationConfig`).
+
     Parameters
     ----------
     trajectory : Trajectory
@@ -190,13 +199,12 @@ class BatchSimulation:
         cost; meant for small reruns (docs/decisions.md#exact-exp).
     """
 
-    def __init__(self, trajectory, robot, batch: int, controller: str = "nn", schedule: str = "error",
-                 a=(3.0, 3.0, 3.0), b=(20.0, 20.0, 20.0), c_v=5.0, c_w=1.0, hidden: int = 3, params=None,
-                 learning_rate=1.0, input_frame: str = "robot", order: str = "act-then-learn", guard: str = "stop",
-                 weight_bound=1e3, output_bound=10.0, initial_pose=None, noise=None, seeds=0, wheel_radii=None,
-                 max_pose_jump=0.5, integrator: str = "exact", exact_exp: bool = False):
-        from .config import ConfigError
-
+    def __init__(self, trajectory, robot, batch: int, controller: str = _CTL.type, schedule: str = _CTL.schedule,
+                 a=tuple(_CTL.a), b=tuple(_CTL.b), c_v=_CTL.c_v, c_w=_CTL.c_w, hidden: int = _NET.hidden,
+                 params=None, learning_rate=_NET.learning_rate, input_frame: str = _NET.input_frame,
+                 order: str = _NET.order, guard: str = _NET.guard, weight_bound=_NET.weight_bound,
+                 output_bound=_NET.output_bound, initial_pose=None, noise=None, seeds=_SIM.seed, wheel_radii=None,
+                 max_pose_jump=_SIM.max_pose_jump, integrator: str = _SIM.integrator, exact_exp: bool = False):
         B = int(batch)
         if B < 1:
             raise ConfigError(f"batch: needs at least one rollout (got {batch})")
@@ -584,28 +592,15 @@ class BatchSimulation:
         return BatchResult(metrics, status, fail_step, messages, final, results)
 
     def _finish(self, dt, steps, acc, nn, alive):
+        """The metric arrays from the accumulations (:func:`mecanum.metrics.metrics_from_sums`: one definition
+        for both loops). The wheel-speed deviation ``dw_max`` was accumulated with this robot's J."""
         e_max, e_sq, e_sum, e_abs, pos_max, pos_sq, effort, wmax = acc
-        cnt = np.maximum(steps, 1).astype(float)
-        m: dict = {"steps": steps.astype(float), "duration_s": steps * dt}
-        for j, (ax, unit) in enumerate((("ex", "m"), ("ey", "m"), ("ephi", "rad"))):
-            m[f"max_abs_{ax}_{unit}"] = e_max[j].copy()
-            m[f"rms_{ax}_{unit}"] = np.sqrt(e_sq[j] / cnt)
-            m[f"mean_{ax}_{unit}"] = e_sum[j] / cnt
-            m[f"iae_{ax}_{unit}"] = e_abs[j] * dt
-        m["max_position_error_m"] = pos_max.copy()
-        m["rms_position_error_m"] = np.sqrt(pos_sq / cnt)
-        m["control_effort_rad"] = effort * dt
-        m["max_abs_wheel_speed_radps"] = wmax.copy()
-        m["pose_faults"] = np.zeros(len(steps))
+        sums = dict(e_max=e_max, e_sq=e_sq, e_sum=e_sum, e_abs=e_abs, pos_max=pos_max, pos_sq=pos_sq, effort=effort,
+                    wheel_max=wmax, pose_faults=np.zeros(len(steps)))  # a bad pose stops the rollout: no fault held
         if nn is not None:
             du_max, dw_max, cost_last, cost_max, guard_count = nn
-            m["max_abs_dvx_mps"] = du_max[0].copy()
-            m["max_abs_dvy_mps"] = du_max[1].copy()
-            m["max_abs_domega_radps"] = du_max[2].copy()
-            m["max_abs_wheel_speed_error_radps"] = dw_max
-            m["final_cost"] = np.array(cost_last, dtype=float)
-            m["max_cost"] = cost_max
-            m["guard_events"] = guard_count.copy()
+            sums.update(du_max=du_max, dw_max=dw_max, cost_last=cost_last, cost_max=cost_max, guard_events=guard_count)
+        m = {k: np.array(v, dtype=float) for k, v in metrics_from_sums(steps, dt, **sums).items()}  # own copies
         failed = ~alive
         if failed.any():  # a failed rollout has no metrics (docs/decisions.md#failed-rollouts)
             for key, v in m.items():
@@ -742,7 +737,6 @@ def rollout_arrays(configs, perturbations, trajectory, check: bool = True) -> di
     All configs must share :func:`structure_key` (checked unless ``check`` is false, for callers
     that built them so); the first one gives the shared part.
     """
-    from .config import ConfigError
 
     cfgs = list(configs)
     perts = list(perturbations) if perturbations is not None else [Perturbation()] * len(cfgs)
@@ -801,7 +795,6 @@ def single_rollout(cfg, perturbation: Perturbation | None = None, trajectory=Non
     """
     import dataclasses
 
-    from .config import ConfigError
     from .experiment import build_controller, build_robot, build_trajectory
     from .scenarios import build_simulation, setup
     from .simulate import Simulation

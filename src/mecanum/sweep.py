@@ -560,6 +560,7 @@ def run_chunk(chunk: dict, logs: bool = False, exact_exp: bool = False):
     from .batch import BatchSimulation
     from .controllers.base import DivergenceError
     from .experiment import build_robot, build_trajectory
+    from .metrics import tracking_metrics
     from .plants.base import PlantError
     from .simulate import PoseError
 
@@ -577,7 +578,7 @@ def run_chunk(chunk: dict, logs: bool = False, exact_exp: bool = False):
         for i, c, p in items:
             try:
                 r = single_rollout(c, p, traj)
-                m = r.metrics()
+                m = tracking_metrics(r, build_robot(c))  # the rollout's robot (its J), as the batch's rows
                 rows.append({"rollout": i, "chunk": chunk["id"], "status": "ok", "fail_step": -1, "message": "", **m})
                 results.append(r)
             except (DivergenceError, PoseError, PlantError) as exc:
