@@ -85,6 +85,19 @@ def test_example_sweep_runs_and_rows_equal_the_single_loop(tmp_path, capsys):
     ('[grid]\n"trajectory.path" = ["circle", "squre"]', "trajectory.path: unknown path 'squre'"),
     ('[sweep]\ncount = 2\n[random]\n"network.learning_rate" = { dist = "gauss", mean = 1, std = 1, seed = 1 }',
      "random.network.learning_rate.dist: must be one of"),
+    ('[sweep]\nname = "../../etc"\ncount = 2', "sweep.name: must be letters, digits"),
+    ('[sweep]\nname = "a/b"\ncount = 2', "sweep.name: must be letters, digits"),
+    ('[sweep]\nname = ".."\ncount = 2', "sweep.name:"),
+    ('[sweep]\nname = ""\ncount = 2', "sweep.name:"),
+    ('', "sweep: nothing to sweep (no [sweep] table, [grid] or [random])"),
+    ('[sweep]\nname = "x"\n[base.network]\nlearning_rate = 0.5', "sweep: nothing to sweep (no [grid] or [random] axes)"),
+    ('[sweep]\ncount = 3000000', "sweep: 3000000 rollouts (sweep.count 3000000) exceed the limit of 1000000"),
+    ('[sweep]\ncount = 1000\nscenarios = ["nominal", "noise"]\n[grid]\n"network.learning_rate" = '
+     '{ linspace = [0.1, 1.0, 501] }', "sweep: 1002000 rollouts (2 scenarios x 501 network.learning_rate x "
+                                        "sweep.count 1000) exceed the limit"),
+    ('[grid]\n"network.learning_rate" = { linspace = [0.1, 1.0, 1e12] }',
+     "grid.network.learning_rate.linspace: n = 1000000000000 is more than"),
+    ('[grid]\n"simulation.seed" = { range = [0, 1000000000000] }', "grid.simulation.seed.range: 1000000000000 values"),
 ])
 def test_bad_sweep_file_exits_2_with_one_line(tmp_path, capsys, body, message):
     p = _write(tmp_path, body)
@@ -93,6 +106,52 @@ def test_bad_sweep_file_exits_2_with_one_line(tmp_path, capsys, body, message):
     assert err.count("\n") == 1 and message in err, err
     with pytest.raises(ConfigError):
         load_sweep(p)
+
+
+def test_sweep_name_cannot_leave_sweeps_folder(tmp_path, monkeypatch, capsys):
+    """Without --out the folder is sweeps/<name>: a name with a path in it is refused, nothing written."""
+    work = tmp_path / "a" / "b"
+    work.mkdir(parents=True)
+    monkeypatch.chdir(work)
+    p = _write(work, '[sweep]\nname = "../../escaped"\nscenarios = ["nominal"]\n')
+    assert main(["sweep", str(p), "--workers", "1", "--no-progress", "--no-figures"]) == 2
+    assert "sweep.name:" in capsys.readouterr().err
+    assert sorted(x.name for x in tmp_path.rglob("*")) == ["a", "b", "s.toml"]
+
+
+def test_too_large_sweep_is_refused_before_drawing_its_samples():
+    """sweep.count = 3,000,000 once built every rollout (2.3 GB); now refused before the draws are made."""
+    import tracemalloc
+
+    data = {"sweep": {"count": 3_000_000},
+            "random": {"perturb.offset_x": {"dist": "uniform", "low": 0.0, "high": 0.1, "seed": 1}}}
+    tracemalloc.start()
+    try:
+        with pytest.raises(ConfigError, match=r"^sweep: 3000000 rollouts \(sweep.count 3000000\) exceed the limit"):
+            sweep_from_dict(data)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 5e6, peak  # (drawing the 3e6 samples alone takes > 24 MB)
+
+
+def test_unreachable_dask_scheduler_leaves_out_untouched(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("distributed", reason="dask[distributed] not installed (extra: distributed)")
+    import mecanum.sweep as sw
+
+    monkeypatch.setattr(sw, "DASK_CONNECT_TIMEOUT", 1)
+    p = _write(tmp_path, SMALL.format(count=1, chunk=4, n_lr=2))
+    out = tmp_path / "o"
+    args = ["sweep", str(p), "--out", str(out), "--no-progress", "--no-figures"]
+    assert main(args + ["--dask", "tcp://127.0.0.1:1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--dask: cannot reach a Dask scheduler at tcp://127.0.0.1:1" in err, err
+    assert not out.exists()
+    out.mkdir()
+    assert main(args + ["--dask", "tcp://127.0.0.1:1"]) == 2
+    assert not any(out.iterdir())
+    assert main(args + ["--workers", "1"]) == 0  # a plain retry is not refused
+    assert len(read_results(out / "results.csv")) == 2
 
 
 def test_resume_after_sigkill_equals_uninterrupted_run(tmp_path):

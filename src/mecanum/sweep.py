@@ -42,7 +42,7 @@ from .batch import PER_ROLLOUT_FIELDS, Perturbation, batchable, rollout_arrays, 
 from .config import SCENARIO_NAMES, ConfigError, config_from_dict, iter_fields, to_dict, validate_value
 
 __all__ = ["Sweep", "load_sweep", "sweep_from_dict", "plan_chunks", "run_chunk", "run_sweep", "PERTURB_FIELDS",
-           "SCENARIOS", "read_results"]
+           "SCENARIOS", "read_results", "MAX_ROLLOUTS"]
 
 #: Sweep-only parameters: the rollout's world, not its configuration. name -> (unit, lo, hi, description).
 PERTURB_FIELDS = {
@@ -63,6 +63,12 @@ PERTURB_FIELDS = {
 #: Named scenarios: the benchmark's (``scenario.name``, docs/bench.md#scenarios); the batch models
 #: nominal, offset, noise and wheel_mismatch, the others run rollout by rollout in the single loop.
 SCENARIOS = SCENARIO_NAMES
+
+#: Refuse sweeps of more rollouts than this (a memory and time guard, docs/decisions.md#sweep-size).
+MAX_ROLLOUTS = 1_000_000
+#: Seconds to wait for a Dask scheduler (``--dask``) before giving up; nothing is written before.
+DASK_CONNECT_TIMEOUT = 5
+_NAME_CHARS = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.-")
 
 _SWEEP_KEYS = {"base", "name", "count", "chunk_size", "worst", "trajectories", "scenarios"}
 _DISTS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "loguniform": ("low", "high"),
@@ -123,6 +129,9 @@ def _grid_values(where: str, name: str, spec) -> list:
                 raise ConfigError(f"{where}.range: must be [start, stop] or [start, stop, step] integers (got {arg!r})")
             if len(arg) == 3 and arg[2] == 0:
                 raise ConfigError(f"{where}.range: step must not be 0")
+            if len(range(*arg)) > MAX_ROLLOUTS:
+                raise ConfigError(f"{where}.range: {len(range(*arg))} values is more than a sweep's "
+                                  f"{MAX_ROLLOUTS} rollouts (docs/decisions.md#sweep-size)")
             vals = list(range(*arg))
         else:
             if not (isinstance(arg, list) and len(arg) == 3 and all(
@@ -132,6 +141,9 @@ def _grid_values(where: str, name: str, spec) -> list:
             if not float(n).is_integer() or n < 0:
                 raise ConfigError(f"{where}.{kind}: n must be a whole number >= 1 (got {n!r})")
             n = int(n)
+            if n > MAX_ROLLOUTS:
+                raise ConfigError(f"{where}.{kind}: n = {n} is more than a sweep's {MAX_ROLLOUTS} rollouts "
+                                  "(docs/decisions.md#sweep-size)")
             if kind == "logspace" and not (lo > 0 and hi > 0):
                 raise ConfigError(f"{where}.logspace: lo and hi must be > 0 (got {lo!r}, {hi!r})")
             vals = (np.linspace(lo, hi, n) if kind == "linspace" else np.geomspace(lo, hi, n)).tolist()
@@ -299,6 +311,29 @@ def _count(name: str, value, lo: int) -> int:
     return value
 
 
+def _sweep_name(name) -> str:
+    """``sweep.name`` checked: it names the default output folder ``sweeps/<name>``, so no path tricks."""
+    if not isinstance(name, str):
+        raise ConfigError(f"sweep.name: must be a string (got {name!r})")
+    if not name or not set(name) <= _NAME_CHARS or ".." in name or name.startswith("."):
+        raise ConfigError(f"sweep.name: must be letters, digits, '_', '.' and '-' only, not starting with '.' "
+                          f"and without '..' (it names the folder sweeps/<name>) (got {name!r})")
+    return name
+
+
+def _check_size(count: int, trajectories: list, scenarios: list, grid: dict) -> None:
+    """Refuse more than :data:`MAX_ROLLOUTS` rollouts (one line naming the factors)."""
+    factors = [(f"{len(trajectories)} trajectories", len(trajectories)) if trajectories != [None] else None,
+               (f"{len(scenarios)} scenarios", len(scenarios)) if scenarios != [None] else None,
+               *[(f"{len(v)} {k}", len(v)) for k, v in grid.items()],
+               (f"sweep.count {count}", count)]
+    factors = [f for f in factors if f is not None]
+    total = math.prod(n for _, n in factors)
+    if total > MAX_ROLLOUTS:
+        raise ConfigError(f"sweep: {total} rollouts ({' x '.join(t for t, _ in factors)}) exceed the limit of "
+                          f"{MAX_ROLLOUTS}; split it into several sweeps (docs/decisions.md#sweep-size)")
+
+
 def _trajectory_axis(items) -> list:
     if not isinstance(items, list) or not items:
         raise ConfigError("sweep.trajectories: must be a non-empty list of path names or trajectory tables")
@@ -403,15 +438,18 @@ def sweep_from_dict(data: dict, base_dir: Path | None = None) -> Sweep:
         count = 1
     chunk_size = _count("chunk_size", sw.get("chunk_size", 256), 1)
     worst = _count("worst", sw.get("worst", 4), 0)
-    name = sw.get("name", "sweep")
-    if not isinstance(name, str):
-        raise ConfigError(f"sweep.name: must be a string (got {name!r})")
+    name = _sweep_name(sw.get("name", "sweep"))
+    if not (grid_in or rand_in or any(k in sw for k in ("count", "trajectories", "scenarios"))):
+        what = "no [sweep] table, [grid] or [random]" if "sweep" not in data else "no [grid] or [random] axes"
+        raise ConfigError(f"sweep: nothing to sweep ({what}); add [grid] or [random] parameters, or sweep.count, "
+                          "sweep.trajectories or sweep.scenarios (docs/sweeps.md)")
     trajectories = _trajectory_axis(sw["trajectories"]) if "trajectories" in sw else [None]
     scenarios = _scenario_axis(sw["scenarios"]) if "scenarios" in sw else [None]
     grid = {}
     for key, spec in grid_in.items():
         _check_param("grid", key)
         grid[key] = _grid_values(f"grid.{key}", key, spec)
+    _check_size(count, trajectories, scenarios, grid)  # before drawing count samples per [random] parameter
     rand = {}
     for key, spec in rand_in.items():
         _check_param("random", key)
@@ -667,14 +705,37 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, resume: bool = Fals
     (atomically). ``workers`` local processes (default: the number of cores; 1 = in this
     process) or a Dask scheduler at ``dask`` run the chunks. At the end: ``results.csv``
     (every rollout, in order), ``summary.md``, figures, ``sweep.toml`` and ``config.toml``.
+    An unreachable ``dask`` scheduler is a ConfigError before anything is written.
     """
+    out = Path(out)
+    resolved = sweep.resolved_toml()
+    client = _dask_client(dask) if dask else None  # before anything is written: a failure leaves out untouched
+    try:
+        return _run_sweep(sweep, out, resolved, workers, resume, client, overwrite, progress, figures, echo)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _dask_client(address: str):
+    """A ``distributed.Client`` connected to ``address`` within :data:`DASK_CONNECT_TIMEOUT` s, else ConfigError."""
+    try:
+        from distributed import Client
+    except ImportError as exc:
+        raise ConfigError(f"--dask: needs the distributed extra: pip install 'mecanum[distributed]' ({exc})") from None
+    try:
+        return Client(address, timeout=f"{DASK_CONNECT_TIMEOUT}s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        why = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise ConfigError(f"--dask: cannot reach a Dask scheduler at {address} ({why})") from None
+
+
+def _run_sweep(sweep, out, resolved, workers, resume, client, overwrite, progress, figures, echo) -> dict:
     from tqdm import tqdm
 
     from .experiment import write_config
     from .io import atomic_writer, prepare_output_dir
 
-    out = Path(out)
-    resolved = sweep.resolved_toml()
     if resume:
         old = out / "sweep.toml"
         if not old.is_file():
@@ -709,7 +770,7 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, resume: bool = Fals
     bar = tqdm(total=total, initial=n_done, unit="rollout", desc=sweep.name, disable=not progress,
                dynamic_ncols=True)
     try:
-        for cid, rows in _execute(todo, workers, dask):
+        for cid, rows in _execute(todo, workers, client):
             _write_chunk(out, sweep, params_of, rows, cid)
             bar.update(len(rows))
     finally:
@@ -717,26 +778,17 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, resume: bool = Fals
     return finish_sweep(sweep, out, figures=figures, echo=echo)
 
 
-def _execute(todo: list, workers: int | None, dask: str | None):
-    """Yield (chunk id, rows) as chunks finish, here, in local processes, or on a Dask cluster
-    (docs/decisions.md#sweep-workers)."""
+def _execute(todo: list, workers: int | None, client=None):
+    """Yield (chunk id, rows) as chunks finish, here, in local processes, or on the Dask cluster of
+    ``client`` (a connected ``distributed.Client``; docs/decisions.md#sweep-workers)."""
     if not todo:
         return
-    if dask:
-        try:
-            from distributed import Client, as_completed
-        except ImportError as exc:
-            raise ConfigError(f"--dask: needs the distributed extra: pip install 'mecanum[distributed]' ({exc})") from None
-        try:
-            client = Client(dask, timeout="10s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise ConfigError(f"--dask: cannot reach a Dask scheduler at {dask} ({exc})") from None
-        try:
-            futures = {client.submit(run_chunk, ch, pure=False): ch["id"] for ch in todo}
-            for fut in as_completed(futures):
-                yield futures[fut], fut.result()
-        finally:
-            client.close()
+    if client is not None:
+        from distributed import as_completed
+
+        futures = {client.submit(run_chunk, ch, pure=False): ch["id"] for ch in todo}
+        for fut in as_completed(futures):
+            yield futures[fut], fut.result()
         return
     n = workers if workers is not None else (os.cpu_count() or 1)
     if n < 1:
