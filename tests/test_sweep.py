@@ -135,6 +135,38 @@ def test_too_large_sweep_is_refused_before_drawing_its_samples():
     assert peak < 5e6, peak  # (drawing the 3e6 samples alone takes > 24 MB)
 
 
+@pytest.mark.parametrize("structural_random", [False, True])
+def test_lazy_plan_equals_grouping_every_rollout(structural_random):
+    """plan() groups per axis combination and materialize() decodes each index: the same chunks as
+    grouping the fully built rollouts one by one (the plan before it was made lazy)."""
+    import json
+
+    from mecanum.sweep import _split, materialize, plan
+
+    rand = {"perturb.offset_x": {"dist": "uniform", "low": 0.0, "high": 0.1, "seed": 1}}
+    if structural_random:
+        rand["network.hidden"] = {"dist": "integers", "low": 2, "high": 3, "seed": 2}
+    sweep = sweep_from_dict({
+        "sweep": {"count": 3, "chunk_size": 4,
+                  "trajectories": ["circle", {"name": "circle-too", "path": "circle"}, "s_curve"],
+                  "scenarios": ["nominal", {"name": "tilt", "offset_phi": 0.1}, "noise"]},
+        "grid": {"network.learning_rate": [0.5, 1.0], "controller.schedule": ["error", "constant"]},
+        "random": rand})
+    rollouts = list(sweep.rollouts())
+    assert [sweep.rollout(i) for i in range(len(sweep))] == [(p, j) for _i, p, j in rollouts]
+    groups: dict = {}
+    for i, params, j in rollouts:
+        struct, per, pert = _split(sweep, params)
+        groups.setdefault(json.dumps(struct, sort_keys=True), (struct, []))[1].append([i, per, pert, j])
+    want = [{"id": 0, "base": sweep.base, "struct": st, "rollouts": rolls[k: k + 4]}
+            for st, rolls in groups.values() for k in range(0, len(rolls), 4)]
+    for n, ch in enumerate(want):
+        ch["id"] = n
+    assert plan_chunks(sweep) == want
+    assert [materialize(sweep, c) for c in plan(sweep)] == want
+    assert len({json.dumps(c["struct"], sort_keys=True) for c in want}) == (24 if structural_random else 12)
+
+
 def test_unreachable_dask_scheduler_leaves_out_untouched(tmp_path, monkeypatch, capsys):
     pytest.importorskip("distributed", reason="dask[distributed] not installed (extra: distributed)")
     import mecanum.sweep as sw

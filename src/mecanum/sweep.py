@@ -30,6 +30,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import difflib
+import itertools
 import json
 import math
 import os
@@ -41,7 +42,8 @@ import numpy as np
 from .batch import PER_ROLLOUT_FIELDS, Perturbation, batchable, rollout_arrays, single_rollout
 from .config import SCENARIO_NAMES, ConfigError, config_from_dict, iter_fields, to_dict, validate_value
 
-__all__ = ["Sweep", "load_sweep", "sweep_from_dict", "plan_chunks", "run_chunk", "run_sweep", "PERTURB_FIELDS",
+__all__ = ["Sweep", "load_sweep", "sweep_from_dict", "plan", "materialize", "plan_chunks", "run_chunk", "run_sweep",
+           "PERTURB_FIELDS",
            "SCENARIOS", "read_results", "MAX_ROLLOUTS"]
 
 #: Sweep-only parameters: the rollout's world, not its configuration. name -> (unit, lo, hi, description).
@@ -231,9 +233,7 @@ class Sweep:
         return n
 
     def rollouts(self):
-        """Yield (index, {param: value}) for every rollout, in order (trajectory, scenario, grid, sample)."""
-        import itertools
-
+        """Yield (index, {param: value}, sample) for every rollout, in order (trajectory, scenario, grid, sample)."""
         axes = [list(enumerate(self.trajectories)), list(enumerate(self.scenarios))] + [
             list(enumerate(v)) for v in self.grid.values()]
         names = list(self.grid)
@@ -252,6 +252,28 @@ class Sweep:
                     p[name] = vals[j]
                 yield i, p, j
                 i += 1
+
+    def rollout(self, i: int) -> tuple[dict, int]:
+        """(params, random-sample index) of rollout ``i``, as :meth:`rollouts` yields them, decoded from
+        the index (trajectory, scenario, grid axes, sample: a mixed-radix number), without the others."""
+        radices = [len(self.trajectories), len(self.scenarios), *[len(v) for v in self.grid.values()], self.count]
+        if not 0 <= i < math.prod(radices):
+            raise IndexError(f"rollout {i} is not in this sweep of {len(self)}")
+        digits = []
+        for n in reversed(radices):
+            i, d = divmod(i, n)
+            digits.append(d)
+        t, s, *g, j = reversed(digits)
+        p = {}
+        if self.trajectories[t] is not None:
+            p["trajectory"] = self.trajectories[t][0]
+        if self.scenarios[s] is not None:
+            p["scenario"] = self.scenarios[s][0]
+        for (name, vals), k in zip(self.grid.items(), g):
+            p[name] = vals[k]
+        for name, (_, vals) in self.random.items():
+            p[name] = vals[j]
+        return p, j
 
     def resolved_toml(self) -> str:
         """The sweep with every value expanded and the base configuration in full: reloadable."""
@@ -528,28 +550,75 @@ def _split(sweep: Sweep, params: dict):
     return struct, per, pert
 
 
+def _structural(key: str) -> bool:
+    return not key.startswith("perturb.") and key not in PER_ROLLOUT_FIELDS
+
+
+def plan(sweep: Sweep) -> list[dict]:
+    """The sweep's chunks as light descriptors ``{"id", "struct", "indices"}`` (rollout numbers, an
+    ``array('q')``): what :func:`plan_chunks` returns, without each rollout's parameters, which
+    :func:`materialize` builds when the chunk is run (docs/decisions.md#sweep-chunks).
+
+    Groups are found per combination of the axes' structural contributions, not per rollout:
+    every axis value maps to the structural fields it sets (``_split``'s first part), and the
+    random samples are an axis only when a ``[random]`` parameter is structural.
+    """
+    from array import array
+
+    def ids(contribs):  # canonical id per axis value: equal contributions share one (and so a group)
+        seen: dict = {}
+        return [seen.setdefault(json.dumps(c, sort_keys=True), len(seen)) for c in contribs], contribs
+
+    axes = [ids([{} if t is None else {f"trajectory.{k}": v for k, v in t[1].items()} for t in sweep.trajectories]),
+            ids([{} if c is None else {k: v for k, v in c[1].items() if not k.startswith("perturb.")}
+                 for c in sweep.scenarios])]
+    axes += [ids([{key: v} if _structural(key) else {} for v in vals]) for key, vals in sweep.grid.items()]
+    rstruct = [k for k in sweep.random if _structural(k)]
+    count = sweep.count
+    if rstruct:  # samples differ in structure: the sample is an axis of its own, one rollout per combination
+        axes.append(ids([{k: sweep.random[k][1][j] for k in rstruct} for j in range(count)]))
+        span = 1
+    else:
+        span = count
+    groups: dict = {}
+    n = 0
+    for combo in itertools.product(*[range(len(a[0])) for a in axes]):
+        key = tuple(a[0][c] for a, c in zip(axes, combo))
+        g = groups.get(key)
+        if g is None:
+            struct: dict = {}
+            for a, c in zip(axes, combo):
+                struct.update(a[1][c])
+            g = groups[key] = (struct, array("q"))
+        g[1].extend(range(n, n + span))
+        n += span
+    chunks = []
+    cs = sweep.chunk_size
+    for struct, idx in groups.values():  # in order of first appearance
+        for s in range(0, len(idx), cs):
+            chunks.append({"id": len(chunks), "struct": struct, "indices": idx[s: s + cs]})
+    return chunks
+
+
+def materialize(sweep: Sweep, chunk: dict) -> dict:
+    """The runnable chunk of a :func:`plan` descriptor: ``{"id", "base", "struct", "rollouts": [[index,
+    per, pert, sample]]}``, plain data (picklable for processes and Dask)."""
+    rolls = []
+    for i in chunk["indices"]:
+        params, j = sweep.rollout(i)
+        _struct, per, pert = _split(sweep, params)
+        rolls.append([i, per, pert, j])
+    return {"id": chunk["id"], "base": sweep.base, "struct": chunk["struct"], "rollouts": rolls}
+
+
 def plan_chunks(sweep: Sweep) -> list[dict]:
     """The sweep's chunks, deterministic: rollouts grouped by structural settings, then cut to chunk_size.
 
     Each chunk is plain data: ``{"id", "base", "struct", "rollouts": [[index, per, pert, sample]]}``
-    (docs/decisions.md#sweep-chunks).
+    (docs/decisions.md#sweep-chunks). This builds every rollout's parameters; :func:`plan` and
+    :func:`materialize` are the lazy pair the runner uses.
     """
-    groups: dict = {}
-    order = []
-    for i, params, j in sweep.rollouts():
-        struct, per, pert = _split(sweep, params)
-        key = json.dumps(struct, sort_keys=True)
-        if key not in groups:
-            groups[key] = (struct, [])
-            order.append(key)
-        groups[key][1].append([i, per, pert, j])
-    chunks = []
-    for key in order:
-        struct, rolls = groups[key]
-        for s in range(0, len(rolls), sweep.chunk_size):
-            chunks.append({"id": len(chunks), "base": sweep.base, "struct": struct,
-                           "rollouts": rolls[s: s + sweep.chunk_size]})
-    return chunks
+    return [materialize(sweep, c) for c in plan(sweep)]
 
 
 def _perturbation(pert: dict) -> Perturbation:
@@ -657,7 +726,7 @@ def _chunk_path(out: Path, cid: int) -> Path:
     return out / "chunks" / f"chunk-{cid:06d}.csv"
 
 
-def _write_chunk(out: Path, sweep: Sweep, params_of: dict, rows: list, cid: int) -> None:
+def _write_chunk(out: Path, sweep: Sweep, rows: list, cid: int) -> None:
     from .io import atomic_writer
 
     cols = _columns(sweep)
@@ -666,7 +735,7 @@ def _write_chunk(out: Path, sweep: Sweep, params_of: dict, rows: list, cid: int)
         w = csv.writer(fh)
         w.writerow(cols)
         for row in rows:
-            p = params_of[row["rollout"]]
+            p = sweep.rollout(row["rollout"])[0]
             get = row.get
             # floats go to csv as repr (shortest round-trip text); NaN and absent as empty cells
             w.writerow([row["rollout"], row["chunk"], *[_fmt(p.get(c)) for c in pcols], row["status"],
@@ -754,60 +823,88 @@ def _run_sweep(sweep, out, resolved, workers, resume, client, overwrite, progres
             fh.write(resolved)
         write_config(config_from_dict(sweep.base), out / "config.toml",
                      note="The sweep's base configuration; sweep.toml beside it says what was varied.")
-    chunks = plan_chunks(sweep)
-    params_of = {i: p for i, p, _j in sweep.rollouts()}
+    chunks = plan(sweep)  # light: each chunk's rollouts are built only when it is run
     cols = _columns(sweep)
-    done: dict[int, list] = {}
-    for ch in chunks:
-        rows = _read_chunk(_chunk_path(out, ch["id"]), cols, [r[0] for r in ch["rollouts"]])
-        if rows is not None:
-            done[ch["id"]] = rows
+    done = {ch["id"] for ch in chunks if _read_chunk(_chunk_path(out, ch["id"]), cols, list(ch["indices"])) is not None}
     todo = [ch for ch in chunks if ch["id"] not in done]
     total = len(sweep)
-    n_done = sum(len(ch["rollouts"]) for ch in chunks if ch["id"] in done)
+    n_done = sum(len(ch["indices"]) for ch in chunks if ch["id"] in done)
     if resume:
         echo(f"resuming: {len(done)} of {len(chunks)} chunks ({n_done} rollouts) already done")
     bar = tqdm(total=total, initial=n_done, unit="rollout", desc=sweep.name, disable=not progress,
                dynamic_ncols=True)
     try:
-        for cid, rows in _execute(todo, workers, client):
-            _write_chunk(out, sweep, params_of, rows, cid)
+        for cid, rows in _execute(todo, workers, client, lambda ch: materialize(sweep, ch)):
+            _write_chunk(out, sweep, rows, cid)
             bar.update(len(rows))
     finally:
         bar.close()
     return finish_sweep(sweep, out, figures=figures, echo=echo)
 
 
-def _execute(todo: list, workers: int | None, client=None):
+def _execute(todo: list, workers: int | None, client=None, make=lambda ch: ch):
     """Yield (chunk id, rows) as chunks finish, here, in local processes, or on the Dask cluster of
-    ``client`` (a connected ``distributed.Client``; docs/decisions.md#sweep-workers)."""
+    ``client`` (a connected ``distributed.Client``; docs/decisions.md#sweep-workers).
+
+    ``make`` turns a ``todo`` entry into the runnable chunk (:func:`materialize`); only a few
+    chunks are built ahead of the ones running (a bounded window), so memory does not grow
+    with the sweep.
+    """
     if not todo:
         return
+    pending = iter(todo)
     if client is not None:
         from distributed import as_completed
 
-        futures = {client.submit(run_chunk, ch, pure=False): ch["id"] for ch in todo}
-        for fut in as_completed(futures):
-            yield futures[fut], fut.result()
+        futures: dict = {}
+        done = as_completed()
+
+        def submit(n):
+            for ch in itertools.islice(pending, n):
+                fut = client.submit(run_chunk, make(ch), pure=False)
+                futures[fut] = ch["id"]
+                done.add(fut)
+
+        submit(_DASK_WINDOW)
+        for fut in done:
+            cid = futures.pop(fut)
+            rows = fut.result()
+            submit(1)
+            yield cid, rows
         return
     n = workers if workers is not None else (os.cpu_count() or 1)
     if n < 1:
         raise ConfigError(f"--workers: must be >= 1 (got {n})")
     if n == 1 or len(todo) == 1:
         for ch in todo:
-            yield ch["id"], run_chunk(ch)
+            yield ch["id"], run_chunk(make(ch))
         return
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed as cf_completed
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    with ProcessPoolExecutor(max_workers=min(n, len(todo)), mp_context=multiprocessing.get_context("spawn")) as ex:
-        futures = {ex.submit(run_chunk, ch): ch["id"] for ch in todo}
+    n = min(n, len(todo))
+    with ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn")) as ex:
+        running: dict = {}
+
+        def fill():
+            for ch in itertools.islice(pending, 2 * n - len(running)):
+                running[ex.submit(run_chunk, make(ch))] = ch["id"]
+
         try:
-            for fut in cf_completed(futures):
-                yield futures[fut], fut.result()
+            fill()
+            while running:
+                finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    cid = running.pop(fut)
+                    yield cid, fut.result()
+                fill()
         except BaseException:
             ex.shutdown(wait=False, cancel_futures=True)
             raise
+
+
+#: Chunks handed to a Dask cluster ahead of the finished ones (enough to keep a cluster busy).
+_DASK_WINDOW = 64
 
 
 def finish_sweep(sweep: Sweep, out, figures: bool = True, echo=print) -> dict:
@@ -815,11 +912,11 @@ def finish_sweep(sweep: Sweep, out, figures: bool = True, echo=print) -> dict:
     from .io import atomic_writer
 
     out = Path(out)
-    chunks = plan_chunks(sweep)
+    chunks = plan(sweep)
     cols = _columns(sweep)
     all_rows = []
     for ch in chunks:
-        rows = _read_chunk(_chunk_path(out, ch["id"]), cols, [r[0] for r in ch["rollouts"]])
+        rows = _read_chunk(_chunk_path(out, ch["id"]), cols, list(ch["indices"]))
         if rows is None:
             raise ConfigError(f"sweep: chunk {ch['id']} is missing from {out}/chunks; finish it with --resume")
         all_rows += rows
@@ -941,19 +1038,21 @@ def _figures(sweep: Sweep, out: Path, results: list[dict], chunks: list[dict]) -
 def rerun(sweep: Sweep, indices: list[int], chunks: list[dict] | None = None) -> list[tuple[int, object, object]]:
     """Rerun the given rollouts with full logs; returns (index, trajectory, Result) per rollout.
 
-    Uses the batch simulator with ``exact_exp`` (bit-identical to the single loop) where it
-    applies; so the drawn paths are those the summary rows describe.
+    ``chunks``: the sweep's :func:`plan` (made if not given). Uses the batch simulator with
+    ``exact_exp`` (bit-identical to the single loop) where it applies; so the drawn paths are
+    those the summary rows describe.
     """
     from .experiment import build_trajectory
 
-    chunks = chunks if chunks is not None else plan_chunks(sweep)
+    chunks = chunks if chunks is not None else plan(sweep)
     want = set(indices)
     found: dict = {}
     for ch in chunks:
-        sel = [r for r in ch["rollouts"] if r[0] in want]
-        if not sel:
+        picked = [i for i in ch["indices"] if i in want]
+        if not picked:
             continue
-        sub = dict(ch, rollouts=sel)
+        sub = materialize(sweep, dict(ch, indices=picked))
+        sel = sub["rollouts"]
         _rows, results = run_chunk(sub, logs=True, exact_exp=True)
         traj = build_trajectory(chunk_configs(sub)[0])
         for r, res in zip(sel, results):
