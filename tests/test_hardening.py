@@ -9,6 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import mecanum
+import mecanum.experiment
 import mecanum.paths
 from mecanum import ConfigError, PoseError, Robot, Simulation
 from mecanum.cli import main
@@ -33,10 +34,11 @@ def test_bad_config_corpus(case, capsys, tmp_path):
     with pytest.raises(ConfigError) as ei:
         build_trajectory(load_config(f))
     assert all(e in str(ei.value) for e in expected), str(ei.value)
-    code = main(["trajectory", "--config", str(f), "--out", str(tmp_path / "o")])
-    err = capsys.readouterr().err
-    assert code == 2 and err.count("\n") == 1 and all(e in err for e in expected) and "Traceback" not in err
-    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
+    for cmd in (["trajectory"], ["run", "--no-figures", "--no-compare"]):
+        code = main([*cmd, "--config", str(f), "--out", str(tmp_path / "o")])
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1 and all(e in err for e in expected) and "Traceback" not in err
+        assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
 
 
 # --- fuzz: generated TOML documents; nothing but ConfigError may escape the loader ------------
@@ -189,3 +191,99 @@ def test_astronomical_pose_is_a_pose_error_not_an_overflow():
     plant = KinematicPlant(pushes=[(0.5, 1e200, 0.0)])
     with pytest.raises(PoseError, match="jumped"):
         Simulation(circle(), ReferenceController(), plant, Robot()).run()
+
+
+# --- review findings ----------------------------------------------------------------------------
+@pytest.mark.parametrize("pts", [[[0, 0], [1, 0], [-0.3, 0]], [[0, 0], [1, 0], [-0.3, 1e-4]]])
+@pytest.mark.parametrize("profile", ["paper", "arc_length"])
+def test_cusp_between_grid_points_refused(pts, profile):
+    """A cusp (or near-cusp) that falls between the checking grid's points is still refused."""
+    with pytest.raises(ConfigError, match=r"cusp|heading turns \d+ deg within one control step"):
+        mecanum.make_trajectory(mecanum.Bezier(pts), profile)
+
+
+def test_wheel_limit_warning_says_where_and_how_much(capsys, tmp_path):
+    from mecanum.trajectory import wheel_limit_excess
+
+    tr = circle()
+    assert wheel_limit_excess(tr, Robot()) is None and wheel_limit_excess(tr, Robot(max_wheel_speed=20)) is None
+    w = wheel_limit_excess(tr, Robot(max_wheel_speed=9.0))
+    assert w["required"] > 9.0 and math.isclose(w["excess"], w["required"] / 9.0 - 1)
+    f = tmp_path / "c.toml"
+    f.write_text("[trajectory]\npath = \"circle\"\n[robot]\nmax_wheel_speed = 9.0\n")
+    assert main(["trajectory", "--config", str(f), "--out", str(tmp_path / "o")]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith("mecanum: warning: the path needs") and "over robot.max_wheel_speed = 9 rad/s" in err
+
+
+def test_metrics_use_the_runs_robot():
+    """The wheel-speed figures of Result.metrics() come from the run's robot, not the paper's."""
+    big = Robot(wheel_radius=0.06, wheelbase=0.5, track=0.4)
+    res = mecanum.simulate(circle(), mecanum.NeuralController(), robot=big, initial_pose=(0.05, 0.0, 0.0))
+    du = np.column_stack([res[f"ur{i}"] - res[f"un{i}"] for i in (1, 2, 3)]) @ big.jacobian().T
+    assert res.metrics()["max_abs_wheel_speed_error_radps"] == float(np.abs(du).max())
+
+
+def test_unwritable_out_is_bad_input(capsys):
+    assert main(["trajectory", "--out", "/proc/version/x"]) == 2
+    assert "--out: cannot write to" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args,msg", [(["--offsets", "1", "--heldout", "0.99"], "leaves none to train on"),
+                                      (["--offsets", "0", "--heldout", "0.2"], "holds out none")])
+def test_train_split_errors(tmp_path, capsys, args, msg):
+    assert main(["train", "--out", str(tmp_path), *args]) == 2
+    assert msg in capsys.readouterr().err
+
+
+def test_train_without_heldout_writes_valid_json(tmp_path):
+    import json
+
+    assert main(["train", "--out", str(tmp_path), "--offsets", "1", "--heldout", "0"]) == 0
+    assert json.loads((tmp_path / "training.json").read_text())["heldout_rms"] is None
+
+
+def test_weights_beyond_bound_refused(tmp_path):
+    from mecanum.training import write_weights
+
+    f = tmp_path / "w.csv"
+    write_weights([1e308] * 24, f)
+    cfg = load_config().replace(**{"network.weights_file": str(f)})
+    with pytest.raises(ConfigError, match="beyond network.weight_bound"):
+        mecanum.experiment.build_controller(cfg)
+
+
+def test_weights_path_resolved_in_config(tmp_path, monkeypatch):
+    from mecanum.training import write_weights
+
+    write_weights([0.0] * 24, tmp_path / "w.csv")
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--weights", "w.csv", "--out", "r", "--no-figures", "--no-compare"]) == 0
+    assert str(tmp_path / "w.csv") in (tmp_path / "r" / "config.toml").read_text()
+
+
+def test_step_by_step_timing_after_reset():
+    sim = Simulation(circle(), ReferenceController(), KinematicPlant(), Robot(), time_controller=True)
+    sim.reset()
+    sim.step()
+    assert len(sim._ns) == 1
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(pts=st.lists(st.tuples(st.floats(-5, 5), st.floats(-5, 5)), min_size=0, max_size=8),
+       speed=st.floats(-1, 2), profile=st.sampled_from(["paper", "arc_length", "bogus"]),
+       ctl=st.sampled_from(["nn", "reference", "feedforward", "pid", "holonomic", "nnx"]))
+def test_fuzz_control_points_through_a_run(pts, speed, profile, ctl):
+    """Generated paths and settings: a run either completes or raises one of the documented errors."""
+    import mecanum.experiment as ex
+    try:
+        cfg = mecanum.config.config_from_dict({"trajectory": {"control_points": [list(p) for p in pts],
+                                                              "max_speed": speed, "profile": profile, "dt": 0.2},
+                                               "controller": {"type": ctl}, "network": {"guard": "fallback"}})
+        traj = ex.build_trajectory(cfg)
+        if traj.steps > 400:
+            return
+        res = ex.run_config(cfg, trajectory=traj)
+    except (ConfigError, PoseError, mecanum.DivergenceError):
+        return
+    assert np.all(np.isfinite(res.data[:, :22]))

@@ -194,7 +194,6 @@ def _warm_up(cfg: Config, name: str, trajectory, steps: int) -> None:
     try:
         sim = build_simulation(cfg, trajectory, create(name, cfg), "nominal", time_controller=True)
         sim.reset(cfg.simulation.seed)
-        sim._ns = []
         for _ in range(steps):
             if sim.done:
                 sim.reset(cfg.simulation.seed)

@@ -225,8 +225,8 @@ class ScenarioConfig:
     push_distance: float = spec(0.05, "float", "m",
                                 "`push`: sudden displacement to the left of the path (negative: right).", lo=-1,
                                 hi=1)
-    push_at: float = spec(0.5, "float", "-", "`push`: when, as a fraction of the trajectory's duration.", lo=0,
-                          hi=1)
+    push_at: float = spec(0.5, "float", "-", "`push`: when, as a fraction of the trajectory's duration (a push "
+                          "at the very end could not show in the log).", lo=0, hi=1, hi_open=True)
 
 
 @dataclass(frozen=True)

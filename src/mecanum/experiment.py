@@ -121,22 +121,21 @@ def comparison(cfg: Config, trajectory=None, pretrained=None) -> list[tuple[str,
     ``pretrained`` is a flat parameter list (from :func:`pretrain` or a weights file);
     without it the two pre-trained rows are left out. Returns (label, Result) pairs.
     """
-    from .controllers.neural import NeuralController
-    from .controllers.reference import ReferenceController, make_schedule
+    from .controllers.neural import from_config
     from .scenarios import build_simulation
 
     traj = trajectory if trajectory is not None else build_trajectory(cfg)
     n = cfg.network
+    zero = [0.0] * (7 * n.hidden + 3)
 
     def sim(ctl):
         return build_simulation(cfg, traj, ctl).run(cfg.simulation.seed)
 
     def nn(params, lr):
-        return NeuralController(n.hidden, lr, params, ReferenceController(make_schedule(cfg.controller)),
-                                n.input_frame, n.order, "fallback", n.weight_bound, n.output_bound)
+        return from_config(cfg, params=params, learning_rate=lr, guard="fallback")
 
-    rows = [("nn: zero start, online learning", sim(nn(None, n.learning_rate or 1.0))),
-            ("nn: zero start, frozen", sim(nn(None, 0.0)))]
+    rows = [("nn: zero start, online learning", sim(nn(zero, n.learning_rate or 1.0))),
+            ("nn: zero start, frozen", sim(nn(zero, 0.0)))]
     if pretrained is not None:
         rows += [("nn: pre-trained, online learning", sim(nn(pretrained, n.learning_rate or 1.0))),
                  ("nn: pre-trained, frozen", sim(nn(pretrained, 0.0)))]

@@ -57,11 +57,16 @@ def atomic_write_bytes(path, data: bytes) -> None:
 def prepare_output_dir(path, overwrite: bool = False, option: str = "--out") -> Path:
     """Create the output folder ``path``; refuse a non-empty existing one unless ``overwrite``."""
     p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise ConfigError(f"{option}: {p} exists and is not a folder")
-    if p.is_dir() and any(p.iterdir()) and not overwrite:
-        raise ConfigError(f"{option}: {p} already holds files; choose another folder or pass --overwrite")
-    p.mkdir(parents=True, exist_ok=True)
+    try:
+        if p.exists() and not p.is_dir():
+            raise ConfigError(f"{option}: {p} exists and is not a folder")
+        if p.is_dir() and any(p.iterdir()) and not overwrite:
+            raise ConfigError(f"{option}: {p} already holds files; choose another folder or pass --overwrite")
+        p.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=p, prefix=".probe-")  # fail now, not after the run
+        probe.close()
+    except OSError as exc:
+        raise ConfigError(f"{option}: cannot write to {p} ({exc.strerror or exc.__class__.__name__})") from None
     return p
 
 

@@ -77,7 +77,7 @@ def setup(name: str, params: ScenarioConfig, trajectory, robot: Robot) -> Setup:
         big = r * (1.0 + p.radius_mismatch)
         return Setup(name, plant_options={"wheel_radii": (big, r, big, r)})  # FL, FR, RL, RR
     if name == "push":
-        k = min(trajectory.steps - 1, max(0, round(p.push_at * trajectory.steps)))
+        k = min(max(trajectory.steps - 2, 0), max(0, round(p.push_at * trajectory.steps)))  # seen in a logged row
         phi = float(trajectory.phi[k])
         d = p.push_distance
         return Setup(name, plant_options={"pushes": [(k * trajectory.dt, -d * math.sin(phi), d * math.cos(phi))]})

@@ -44,10 +44,12 @@ class Result:
     run facts (guard events, controller name, step compute times in ns when measured).
 
     Built by the simulator from ``columns`` (names), ``data`` (an (N, len(columns)) float
-    array), ``final_pose``, the control period ``dt`` (s) and ``info``.
+    array), ``final_pose``, the control period ``dt`` (s), ``info`` and the controller's
+    ``robot`` model (used by :meth:`metrics` for the wheel-speed figures).
     """
 
-    def __init__(self, columns, data: np.ndarray, final_pose, dt: float, info: dict | None = None):
+    def __init__(self, columns, data: np.ndarray, final_pose, dt: float, info: dict | None = None, robot=None):
+        self.robot = robot
         self.columns = list(columns)
         self.data = data
         self._index = {c: i for i, c in enumerate(self.columns)}
@@ -82,10 +84,10 @@ class Result:
                 w.writerow([repr(v) for v in row])
 
     def metrics(self) -> dict:
-        """Tracking metrics of this run (see :func:`mecanum.metrics.tracking_metrics`)."""
+        """Tracking metrics of this run (see :func:`mecanum.metrics.tracking_metrics`), for its robot."""
         from .metrics import tracking_metrics
 
-        return tracking_metrics(self)
+        return tracking_metrics(self, self.robot)
 
 
 class Simulation:
@@ -131,6 +133,7 @@ class Simulation:
         self.k = 0
         self.pose = (0.0, 0.0, 0.0)
         self.rng = np.random.default_rng(0)
+        self._ns: list[int] = []
 
     def reset(self, seed: int = 0):
         """Reset controller, plant and noise generator; return the initial true pose."""
@@ -140,6 +143,7 @@ class Simulation:
         self.controller.reset(self.trajectory, self.robot)
         self.pose = tuple(self.plant.reset(start, self.rng))
         self._good = None
+        self._ns = []
         self.k = 0
         return self.pose
 
@@ -209,7 +213,6 @@ class Simulation:
         PlantError (physics divergence), each naming the step.
         """
         self.reset(seed)
-        self._ns: list[int] = []
         rows = []
         append = rows.append
         n = len(self._refs) - 1
@@ -224,7 +227,7 @@ class Simulation:
                 "pose_faults": np.flatnonzero(data[:, BASE_COLUMNS.index("pose_fault")]).tolist() if len(data) else []}
         if self.time_controller:
             info["step_ns"] = np.asarray(self._ns, dtype=np.int64)
-        return Result(cols, data, self.pose, self.trajectory.dt, info)
+        return Result(cols, data, self.pose, self.trajectory.dt, info, self.robot)
 
 
 def simulate(trajectory, controller, plant=None, robot=None, initial_pose=None, noise=None, seed: int = 0,

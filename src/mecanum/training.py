@@ -131,6 +131,11 @@ def fit(data: Dataset, hidden: int = 3, heldout: float = 0.2, seed: int = 0, ini
     rng = np.random.default_rng(seed)
     runs = np.unique(data.run)
     n_hold = int(round(heldout * len(runs))) if len(runs) > 1 else 0
+    if heldout > 0 and n_hold == 0:
+        raise ConfigError(f"--heldout: {heldout:g} of {len(runs)} runs holds out none; collect more runs "
+                          "(--offsets) or use --heldout 0")
+    if n_hold >= len(runs):
+        raise ConfigError(f"--heldout: {heldout:g} of {len(runs)} runs leaves none to train on")
     hold = set(rng.choice(runs, size=n_hold, replace=False).tolist()) if n_hold else set()
     mask = np.array([r not in hold for r in data.run])
     xt, yt = data.x[mask], data.ur[mask]

@@ -25,7 +25,8 @@ import numpy as np
 
 from .config import ConfigError
 
-__all__ = ["Trajectory", "sample_paper", "sample_arc_length", "make_trajectory", "PROFILES"]
+__all__ = ["Trajectory", "sample_paper", "sample_arc_length", "make_trajectory", "PROFILES", "wheel_limit_excess",
+           "wheel_limit_warning"]
 
 PROFILES = ("paper", "arc_length")
 #: Refuse trajectories with more samples than this (memory guard, docs/decisions.md#max-steps).
@@ -96,13 +97,36 @@ def _check_curve(curve, name: str = "trajectory") -> float:
     extent = float(np.max(np.ptp(pts, axis=0)))
     if top <= 0.0 or extent <= 1e-9:
         raise ConfigError(f"{name}.control_points: the path has zero length (all points coincide)")
-    low = int(np.argmin(sp))
-    if sp[low] <= 1e-9 * top:
+    u_low, s_low = _slowest(curve, u, sp)
+    if s_low <= 1e-6 * top:
+        p = np.atleast_2d(curve.point(u_low))[0]
         raise ConfigError(
-            f"{name}.control_points: the path has a cusp (zero speed) at u = {u[low]:.4f}, "
-            f"point ({pts[low, 0]:.3f}, {pts[low, 1]:.3f}) m, where the heading is undefined; "
+            f"{name}.control_points: the path has a cusp (zero speed) at u = {u_low:.4f}, "
+            f"point ({p[0]:.3f}, {p[1]:.3f}) m, where the heading is undefined; "
             "move the control points apart")
     return top
+
+
+def _slowest(curve, u: np.ndarray, sp: np.ndarray, candidates: int = 8) -> tuple[float, float]:
+    """The parameter and value of the smallest speed |P'(u)|, refined between grid points.
+
+    A cusp can fall between grid points, so the few slowest local minima of the grid are
+    refined by a bounded scalar minimisation (scipy) of |P'|^2 on their neighbouring cells.
+    """
+    from scipy.optimize import minimize_scalar
+
+    interior = np.flatnonzero((sp[1:-1] <= sp[:-2]) & (sp[1:-1] <= sp[2:])) + 1
+    idx = np.concatenate([[0, len(u) - 1], interior])
+    idx = idx[np.argsort(sp[idx])][:candidates]
+    best_u, best_s = float(u[idx[0]]), float(sp[idx[0]])
+    for i in idx:
+        lo, hi = u[max(i - 1, 0)], u[min(i + 1, len(u) - 1)]
+        r = minimize_scalar(lambda v: float(np.sum(np.atleast_2d(curve.derivative(v, 1)) ** 2)),
+                            bounds=(lo, hi), method="bounded", options={"xatol": 1e-12})
+        s = math.sqrt(max(r.fun, 0.0))
+        if s < best_s:
+            best_u, best_s = float(r.x), s
+    return best_u, best_s
 
 
 def _check_steps(n: float, name: str = "trajectory") -> int:
@@ -217,6 +241,22 @@ def sample_arc_length(curve, max_speed: float = 0.3, dt: float = 0.1, max_accel:
                       omega=kappa * v_mid, u=u, dt=dt, profile="arc_length", curve=curve)
 
 
+#: Largest heading change of the path between two samples (docs/decisions.md#degenerate-paths).
+MAX_TURN_PER_STEP = math.pi / 4
+
+
+def _check_turns(traj: Trajectory) -> Trajectory:
+    """Refuse a path whose tangent turns by more than MAX_TURN_PER_STEP within one control step."""
+    turn = np.abs(np.angle(np.exp(1j * np.diff(traj.phi))))
+    k = int(np.argmax(turn)) if len(turn) else 0
+    if len(turn) and turn[k] > MAX_TURN_PER_STEP:
+        raise ConfigError(
+            f"trajectory.control_points: the path's heading turns {math.degrees(turn[k]):.0f} deg within one "
+            f"control step at t = {traj.t[k]:.1f} s (u = {traj.u[k]:.4f}, near ({traj.x[k]:.3f}, {traj.y[k]:.3f}) m): "
+            "a near-cusp no robot can follow; smooth the control points or lower max_speed")
+    return traj
+
+
 def make_trajectory(curve, profile: str = "paper", max_speed: float = 0.3, dt: float = 0.1,
                     max_accel: float = 0.3) -> Trajectory:
     """Sample ``curve`` with the named ``profile`` (``paper`` or ``arc_length``); see the module doc.
@@ -231,7 +271,38 @@ def make_trajectory(curve, profile: str = "paper", max_speed: float = 0.3, dt: f
     max_accel = check("trajectory.max_accel", max_accel)
     profile = check("trajectory.profile", profile)
     if profile == "paper":
-        return sample_paper(curve, max_speed=max_speed, dt=dt)
+        return _check_turns(sample_paper(curve, max_speed=max_speed, dt=dt))
     if profile == "arc_length":
-        return sample_arc_length(curve, max_speed=max_speed, dt=dt, max_accel=max_accel)
+        return _check_turns(sample_arc_length(curve, max_speed=max_speed, dt=dt, max_accel=max_accel))
     raise ConfigError(f"trajectory.profile: must be one of {', '.join(PROFILES)} (got {profile!r})")
+
+
+def wheel_limit_excess(traj: Trajectory, robot) -> dict | None:
+    """Where the trajectory's own motion [V_d, 0, Omega_d] needs more than robot.max_wheel_speed.
+
+    Returns None when the limit is unset or never exceeded; else the worst sample: ``t`` (s),
+    ``u``, ``x``, ``y`` (m), ``required`` and ``limit`` (rad/s), ``excess`` (fraction over
+    the limit) and ``fraction`` (share of samples over it). Not an error: wheels then
+    saturate, all four scaled together (docs/decisions.md#wheel-limit).
+    """
+    if robot.max_wheel_speed is None:
+        return None
+    need = np.max(np.abs(robot.wheel_speeds(traj.body_velocity)), axis=1)
+    k = int(np.argmax(need))
+    if need[k] <= robot.max_wheel_speed:
+        return None
+    return {"t": float(traj.t[k]), "u": float(traj.u[k]), "x": float(traj.x[k]), "y": float(traj.y[k]),
+            "required": float(need[k]), "limit": float(robot.max_wheel_speed),
+            "excess": float(need[k] / robot.max_wheel_speed - 1.0),
+            "fraction": float(np.mean(need > robot.max_wheel_speed))}
+
+
+def wheel_limit_warning(traj: Trajectory, robot) -> str | None:
+    """A one-line warning for :func:`wheel_limit_excess`, or None."""
+    w = wheel_limit_excess(traj, robot)
+    if w is None:
+        return None
+    return (f"the path needs {w['required']:.2f} rad/s at t = {w['t']:.1f} s (u = {w['u']:.3f}, near "
+            f"({w['x']:.2f}, {w['y']:.2f}) m), {100 * w['excess']:.0f} % over robot.max_wheel_speed = "
+            f"{w['limit']:g} rad/s, and exceeds it at {100 * w['fraction']:.0f} % of the samples: the wheels will "
+            "saturate (all four scaled together) and the robot fall behind")

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..config import load_config
 
-__all__ = ["add_config_option", "add_out_option", "load", "out_dir"]
+__all__ = ["add_config_option", "add_out_option", "load", "out_dir", "warn"]
 
 
 def add_config_option(p) -> None:
@@ -17,6 +17,14 @@ def add_config_option(p) -> None:
 def add_out_option(p, default: str) -> None:
     p.add_argument("--out", metavar="DIR", default=default, help=f"output folder (default: {default})")
     p.add_argument("--overwrite", action="store_true", help="allow writing into a non-empty output folder")
+
+
+def warn(message: str | None) -> None:
+    """Print a one-line warning to stderr (nothing for None)."""
+    import sys
+
+    if message:
+        print(f"mecanum: warning: {message}", file=sys.stderr)
 
 
 def load(args):

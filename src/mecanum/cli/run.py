@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 
-from .common import add_config_option, add_out_option, load, out_dir
+from .common import add_config_option, add_out_option, load, out_dir, warn
 
 
 def add_parser(sub) -> None:
@@ -44,7 +44,9 @@ def run(args) -> int:
             raise ConfigError(f"--controller: must be one of {', '.join(controller_names())} (got {args.controller!r})")
         changes["controller.type"] = args.controller
     if args.weights is not None:
-        changes["network.weights_file"] = args.weights
+        from pathlib import Path
+
+        changes["network.weights_file"] = str(Path(args.weights).resolve())  # config.toml must repeat the run
     if args.plant is not None:
         changes["simulation.plant"] = args.plant
     if args.scenario is not None:
@@ -55,6 +57,9 @@ def run(args) -> int:
         _check_video(args.video)
     out = out_dir(args)
     traj = build_trajectory(cfg)
+    from ..trajectory import wheel_limit_warning
+
+    warn(wheel_limit_warning(traj, build_robot(cfg)))
     t0 = time.perf_counter()
     result = run_config(cfg, trajectory=traj)
     sim_s = time.perf_counter() - t0

@@ -49,8 +49,9 @@ def run(args) -> int:
                    "train_samples": rep.train_samples, "heldout_samples": rep.heldout_samples,
                    "evaluations": rep.iterations, "paths": args.paths or [cfg.trajectory.path],
                    "offsets": args.offsets}
+        summary = {k: (None if isinstance(v, float) and v != v else v) for k, v in summary.items()}  # NaN: null
         with atomic_writer(stage / "training.json") as fh:
-            json.dump(summary, fh, indent=2, sort_keys=True)
+            json.dump(summary, fh, indent=2, sort_keys=True, allow_nan=False)
             fh.write("\n")
         write_config(cfg, stage / "config.toml", note=f"mecanum train --offsets {args.offsets} "
                                                        f"--heldout {args.heldout} --paths {' '.join(summary['paths'])}")

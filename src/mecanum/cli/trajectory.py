@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .common import add_config_option, add_out_option, load, out_dir
+from .common import add_config_option, add_out_option, load, out_dir, warn
 
 
 def add_parser(sub) -> None:
@@ -16,11 +16,13 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..experiment import build_trajectory, write_config
+    from ..experiment import build_robot, build_trajectory, write_config
+    from ..trajectory import wheel_limit_warning
     from ..figures import save_path_figure, save_velocity_figure
 
     cfg = load(args)
     traj = build_trajectory(cfg)
+    warn(wheel_limit_warning(traj, build_robot(cfg)))
     out = out_dir(args)
     traj.to_csv(out / "trajectory.csv")
     save_path_figure(traj, out / "path.png")

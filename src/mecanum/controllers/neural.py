@@ -25,7 +25,7 @@ from .base import DivergenceError, register
 from .network import FastNetwork, initial_params, param_names
 from .reference import ReferenceController, make_schedule, tracking_errors
 
-__all__ = ["NeuralController", "read_weights_csv"]
+__all__ = ["NeuralController", "read_weights_csv", "from_config"]
 
 
 def read_weights_csv(path, hidden: int = 3) -> list[float]:
@@ -94,6 +94,9 @@ class NeuralController:
             if len(params) != 7 * hidden + 3 or not all(math.isfinite(v) for v in params):
                 raise ConfigError(f"network: initial parameters must be {7 * hidden + 3} finite numbers "
                                   f"for hidden = {hidden}")
+            if max(abs(v) for v in params) > weight_bound:
+                raise ConfigError(f"network: an initial weight is {max(abs(v) for v in params):.3g}, beyond "
+                                  f"network.weight_bound = {weight_bound:g}")
         self.hidden = hidden
         self.initial = list(params) if params is not None else [0.0] * (7 * hidden + 3)
         self.net = FastNetwork(hidden, self.initial, learning_rate)
@@ -155,14 +158,22 @@ class NeuralController:
         return self._last
 
 
-def _from_config(cfg):
+def from_config(cfg, params=None, learning_rate=None, guard=None) -> NeuralController:
+    """The network of ``[network]`` supervised by the law of ``[controller]``.
+
+    ``params`` (flat list), ``learning_rate`` and ``guard`` override the configuration's
+    initial weights (weights_file / init), alpha and guard; every other setting comes from
+    ``cfg``, so variants (the comparison table, the registry's nn_* entries) cannot drift.
+    """
     n = cfg.network
-    if n.weights_file:
-        params = read_weights_csv(n.weights_file, n.hidden)
-    else:
-        params = initial_params(n.hidden, n.init, n.init_scale, np.random.default_rng(n.seed))
-    return NeuralController(n.hidden, n.learning_rate, params, ReferenceController(make_schedule(cfg.controller)),
-                            n.input_frame, n.order, n.guard, n.weight_bound, n.output_bound)
+    if params is None:
+        if n.weights_file:
+            params = read_weights_csv(n.weights_file, n.hidden)
+        else:
+            params = initial_params(n.hidden, n.init, n.init_scale, np.random.default_rng(n.seed))
+    return NeuralController(n.hidden, n.learning_rate if learning_rate is None else learning_rate, params,
+                            ReferenceController(make_schedule(cfg.controller)), n.input_frame, n.order,
+                            guard or n.guard, n.weight_bound, n.output_bound)
 
 
-register("nn", _from_config, "the paper's online-trained 3-h-3 network (eqs. 7-9)")
+register("nn", from_config, "the paper's online-trained 3-h-3 network (eqs. 7-9)")

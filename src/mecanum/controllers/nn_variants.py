@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 
 from .base import register
-from .neural import _from_config as _nn_from_config
+from .neural import from_config as _nn_from_config
 
 __all__ = ["variant_factory"]
 
