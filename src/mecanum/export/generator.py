@@ -67,6 +67,7 @@ def _lit(v: float, real: str) -> str:
 def render_sources(cfg: Config, real: str = "double", params=None) -> dict[str, str]:
     """The generated ``{file name: text}`` for ``cfg``; ``params`` = initial weights (default: :func:`export_params`)."""
     from .. import __version__
+    from ..experiment import build_robot
 
     check_exportable(cfg)
     if real not in REAL_TYPES:
@@ -78,7 +79,7 @@ def render_sources(cfg: Config, real: str = "double", params=None) -> dict[str, 
         raise ConfigError(f"--weights: expected {7 * h + 3} parameters for network.hidden = {h} (got {len(p)})")
     L = lambda v: _lit(v, real)  # noqa: E731
     f = "f" if real == "float" else ""
-    lever = 0.5 * (rb.wheelbase + rb.track)  # Robot.lever
+    lever = build_robot(cfg).lever
     sched = {"constant": "K_i = a_i", "error": "K_i = a_i + b_i |e_i| (robot-frame errors)",
              "speed": "K_i = a_i + c_v |V_d| + c_w |Omega_d|"}[ctl.schedule]
     rows = []
