@@ -305,3 +305,24 @@ def test_pose_fault_steps_are_left_out_of_the_replay(tmp_path):
     generate_c(cfg, tmp_path / "m")
     rep = verify_c(tmp_path / "m", log=log, bench_steps=None)
     assert rep.skipped == 1 and rep.passed and rep.steps == len(res)
+
+
+@needs_cc
+def test_noise_run_replays_the_measured_pose(tmp_path):
+    """The controller acts on the noisy measurement: verify-c replays x_meas, y_meas, phi_meas
+    (bit-identical in double); an older log without them is replayed with the true pose, which
+    the report says, and a noise run then does not match."""
+    cfg = cfg_of(scenario={"name": "noise"})
+    res = run_config(cfg)
+    assert np.max(np.abs(res["x_meas"] - res["x"])) > 1e-4  # the noise is there
+    log = tmp_path / "log.csv"
+    res.to_csv(log)
+    generate_c(cfg, tmp_path / "m")
+    rep = verify_c(tmp_path / "m", log=log, bench_steps=None)
+    assert rep.passed and not rep.true_pose, "\n".join(rep.lines())
+    assert rep.errors["wheels"] == 0.0 and rep.errors["weights"] == 0.0, "\n".join(rep.lines())
+    old = tmp_path / "old.csv"
+    res.to_csv(old, columns=[c for c in res.columns if not c.endswith("_meas")])
+    rep = verify_c(tmp_path / "m", log=old, bench_steps=None)
+    assert rep.true_pose and not rep.passed
+    assert any("replayed the true pose" in ln for ln in rep.lines())

@@ -112,6 +112,9 @@ def test_nan_pose_hold_sends_zero_wheels():
     assert faults.sum() == len(res) - 5 and np.all(np.column_stack([res[c] for c in
                                                                    ("w_fl", "w_fr", "w_rl", "w_rr")])[faults] == 0)
     assert res.info["pose_faults"][0] == 5
+    # the log keeps the measurement the controller was (or was not) given: the bad one as it was
+    assert np.all(np.isnan(res["x_meas"][faults])) and np.array_equal(res["y_meas"], res["y"])
+    assert np.array_equal(res["x_meas"][~faults], res["x"][~faults])
 
 
 def test_absurd_jump_refused():

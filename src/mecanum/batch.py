@@ -534,7 +534,7 @@ class BatchSimulation:
             if logs:
                 cols = [np.full(B, t), x, y, phi, np.full(B, xd), np.full(B, yd), np.full(B, phd), np.full(B, vd),
                         np.full(B, omd), ex, ey, eph, cph * ex + sph * ey, -sph * ex + cph * ey, eph, vx, vy, om,
-                        *Wh, np.zeros(B)]  # pose_fault: 0 (a bad pose stops the rollout)
+                        *Wh, np.zeros(B), mx_, my_, mph]  # pose_fault: 0 (a bad pose stops the rollout)
                 if is_nn:
                     cols += [*rr3, *u, cost, guard, *before]
                 elif ctl == "reference":

@@ -11,7 +11,9 @@ Each control step k = 0..N-1, at t_k = k dt:
 3. the robot turns it into wheel speeds by J, scaled together under max_wheel_speed;
 4. the plant holds those wheel speeds for dt and returns q_(k+1).
 
-The log row of step k holds the true pose and errors *before* acting, and the command.
+The log row of step k holds the true pose and errors *before* acting, the command, and the
+pose the controller was given (``x_meas, y_meas, phi_meas``: the true pose without noise; on a
+held bad pose, the bad measurement as it was, possibly NaN).
 """
 
 from __future__ import annotations
@@ -29,7 +31,8 @@ from .plants.base import PlantError
 __all__ = ["Simulation", "Result", "simulate", "BASE_COLUMNS", "PoseError"]
 
 BASE_COLUMNS = ("t", "x", "y", "phi", "x_d", "y_d", "phi_d", "v_d", "omega_d", "ex", "ey", "ephi", "exr", "eyr",
-                "ephir", "vx_cmd", "vy_cmd", "omega_cmd", "w_fl", "w_fr", "w_rl", "w_rr", "pose_fault")
+                "ephir", "vx_cmd", "vy_cmd", "omega_cmd", "w_fl", "w_fr", "w_rl", "w_rr", "pose_fault",
+                "x_meas", "y_meas", "phi_meas")
 
 
 class PoseError(RuntimeError):
@@ -130,6 +133,7 @@ class Simulation:
         self._refs = trajectory.references()
         self.k = 0
         self.pose = (0.0, 0.0, 0.0)
+        self.measured = self.pose  # the last measured pose (m, m, rad)
         self.rng = np.random.default_rng(0)
 
     def reset(self, seed: int = 0):
@@ -149,12 +153,16 @@ class Simulation:
         return self.k >= len(self._refs) - 1
 
     def _measure(self):
-        """The measured pose, or None when it is non-finite or absurd (and on_bad_pose is hold)."""
+        """The measured pose, or None when it is non-finite or absurd (and on_bad_pose is hold).
+
+        Either way the measurement is kept in ``self.measured`` (for the log).
+        """
         x, y, phi = self.pose
         if self.noise is not None:
             sxy, sphi = self.noise
             n = self.rng.standard_normal(3)
             x, y, phi = x + sxy * n[0], y + sxy * n[1], wrap_angle_scalar(phi + sphi * n[2])
+        self.measured = m = (x, y, phi)
         problem = None
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(phi)):
             problem = "is not finite"
@@ -164,7 +172,7 @@ class Simulation:
                        f"measurement (simulation.max_pose_jump = {math.sqrt(self.max_jump2):g} m)")
         if problem is None:
             self._good = (x, y)
-            return x, y, phi
+            return m
         if not self.hold_on_bad_pose:
             raise PoseError(f"step {self.k}: measured pose ({x:.6g}, {y:.6g}, {phi:.6g}) {problem}; no command sent "
                             "(set simulation.on_bad_pose = \"hold\" to stop the wheels and go on)")
@@ -197,7 +205,7 @@ class Simulation:
         eph = wrap_angle_scalar(ref[2] - phi)
         c, s = math.cos(phi), math.sin(phi)
         row = (t, x, y, phi, ref[0], ref[1], ref[2], ref[3], ref[4], ex, ey, eph, c * ex + s * ey, -s * ex + c * ey,
-               eph, vx, vy, om, *w, fault, *ctl_vals, *self.plant.log_values())
+               eph, vx, vy, om, *w, fault, *self.measured, *ctl_vals, *self.plant.log_values())
         self.pose = self.plant.step(w, dt)
         self.k = k + 1
         return row, self.pose

@@ -6,8 +6,11 @@ step: the wheel speeds (``w_fl..w_rr``) and the parameters before the step (``W1
 plus ``ur*``, ``un*``, ``cost`` and ``guard`` when the log has them. Tolerances
 (docs/decisions.md#c-export-tolerance): max abs difference <= 1e-9 in double; in float,
 <= 1e-4 relative to the largest magnitude of the column over the run.
-The replay assumes the controller saw the logged pose (a run without sensor noise); steps
-the simulator held on a bad pose (``pose_fault = 1``) never reached the controller and are left out.
+The pose replayed is the one the controller was given, ``x_meas, y_meas, phi_meas`` (the
+noisy measurement in a run with sensor noise); a log without those columns (older versions)
+is replayed with the true pose ``x, y, phi``, which matches only a run without noise, and the
+report says so. Steps the simulator held on a bad pose (``pose_fault = 1``) never reached
+the controller and are left out.
 """
 
 from __future__ import annotations
@@ -25,9 +28,11 @@ from .template import load_template
 from .toolchain import EXACT_FLAGS, code_size, compile_c, require_compiler
 
 __all__ = ["VerifyReport", "verify_c", "build_harness", "replay", "python_replay", "harness_info", "bench_ns", "load_log",
-           "STEP_COLUMNS", "WHEEL_COLUMNS", "TOLERANCE"]
+           "STEP_COLUMNS", "MEASURED_COLUMNS", "WHEEL_COLUMNS", "TOLERANCE"]
 
 STEP_COLUMNS = ("x", "y", "phi", "x_d", "y_d", "phi_d", "v_d", "omega_d")
+#: The measured pose the controller was given; replayed instead of x, y, phi when the log has it.
+MEASURED_COLUMNS = ("x_meas", "y_meas", "phi_meas")
 WHEEL_COLUMNS = ("w_fl", "w_fr", "w_rl", "w_rr")
 #: Pass thresholds: absolute in double, relative to the column's largest magnitude in float.
 TOLERANCE = {"double": 1e-9, "float": 1e-4}
@@ -51,6 +56,7 @@ class VerifyReport:
     bench_steps: int = 0
     start_mismatch: bool = False
     skipped: int = 0  # pose-fault steps of the log (the controller was not called), left out
+    true_pose: bool = False  # the log had no x_meas, y_meas, phi_meas: the true pose was replayed
 
     @property
     def passed(self) -> bool:
@@ -64,6 +70,9 @@ class VerifyReport:
         out = [f"replayed {self.steps} steps of {self.log} through the C controller ({self.real}, {self.compiler})"
                + (f"; left out {self.skipped} pose-fault steps (the controller was not called)" if self.skipped
                   else "")]
+        if self.true_pose:
+            out.append("note: the log has no x_meas, y_meas, phi_meas columns (an older log): replayed the true pose "
+                       "x, y, phi, which is what the controller saw only in a run without sensor noise")
         for g, v in self.errors.items():
             mark = "" if g not in ("wheels", "weights") else ("  ok" if v <= self.tolerance else "  FAIL")
             out.append(f"  {g:16s} {kind} {v:.3e} (tolerance {self.tolerance:g}){mark}")
@@ -200,8 +209,9 @@ def verify_c(module_dir, log=None, cfg: Config | None = None, bench_steps: int |
              cc=None) -> VerifyReport:
     """Replay a run through the module in ``module_dir`` and compare with the Python; returns a report.
 
-    ``log``: a log.csv of the run (columns t, x, y, phi, x_d, .., w_rr and W1_..b2_, or the
-    weights in a ``weights.csv`` beside it, as ``mecanum run`` writes them); None runs ``cfg``
+    ``log``: a log.csv of the run (columns t, x, y, phi, x_d, .., w_rr, x_meas, y_meas, phi_meas
+    and W1_..b2_, or the weights in a ``weights.csv`` beside it, as ``mecanum run`` writes them;
+    without the x_meas.. columns the true pose is replayed, ``true_pose`` in the report); None runs ``cfg``
     (default: ``module_dir/config.toml``) in-process to make one.
     ``bench_steps``: steps of the C cost measurement (None: skip it).
     """
@@ -247,7 +257,9 @@ def verify_c(module_dir, log=None, cfg: Config | None = None, bench_steps: int |
         skipped = int(np.count_nonzero(~keep))
         if skipped:
             cols = {c: v[keep] for c, v in cols.items()}
-    steps = np.column_stack([cols[c] for c in STEP_COLUMNS])
+    true_pose = not all(c in cols for c in MEASURED_COLUMNS)
+    pose_cols = STEP_COLUMNS[:3] if true_pose else MEASURED_COLUMNS
+    steps = np.column_stack([cols[c] for c in (*pose_cols, *STEP_COLUMNS[3:])])
     if len(steps) == 0:
         raise ConfigError(f"--log: {log_name} has no step that reached the controller")
     cc = cc or require_compiler()
@@ -264,7 +276,7 @@ def verify_c(module_dir, log=None, cfg: Config | None = None, bench_steps: int |
         ns = bench_ns(exe, steps, bench_steps) if bench_steps else None
     rep = VerifyReport(real=real, steps=len(steps), tolerance=TOLERANCE[real], sizeof_ctrl=sizeof_ctrl, code=size,
                        ns_per_step=ns, compiler=Path(cc[0]).name, log=log_name, bench_steps=bench_steps or 0,
-                       skipped=skipped)
+                       skipped=skipped, true_pose=true_pose)
     rep.errors["wheels"] = _diff(out["wheels"], np.column_stack([cols[c] for c in WHEEL_COLUMNS]), real)
     logged_w = np.column_stack([cols[c] for c in names])
     rep.start_mismatch = _diff(out["params"][:1], logged_w[:1], real) > rep.tolerance
