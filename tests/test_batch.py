@@ -248,14 +248,17 @@ def test_metrics_use_the_configured_robot():
     robot = {"wheel_radius": 0.05, "wheelbase": 0.5, "track": 0.4}
     cfgs = [_cfg(robot=robot), _cfg(robot=robot, network={"learning_rate": 0.5}, simulation={"seed": 2})]
     perts = [Perturbation(offset=(0.1, -0.05, 0.2)), Perturbation(noise=(0.002, 0.003), radius_error=(0.02, 0, 0, 0))]
-    res = batch_from_configs(cfgs, perts).run()
+    res = batch_from_configs(cfgs, perts).run(logs=True)
     model = build_robot(cfgs[0])
     assert model.wheel_radius == 0.05
     for i, (c, p) in enumerate(zip(cfgs, perts)):
-        want = tracking_metrics(single_rollout(c, p), model)
+        single = single_rollout(c, p)
+        want = tracking_metrics(single, model)
         assert set(res.metrics) == set(want)
         assert want["max_abs_wheel_speed_error_radps"] > 0
         _assert_metrics(res, i, want, f"rollout {i}")
+        # the logged Results carry the robot too: their metrics() are the same
+        assert single.metrics() == want and res.results[i].metrics() == tracking_metrics(res.results[i], model)
 
 
 def test_bad_batch_arguments_raise_config_error():

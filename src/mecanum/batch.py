@@ -625,7 +625,8 @@ class BatchSimulation:
                     "fail_step": int(fail_step[i]),
                     "guard_events": ([int(k) for k in np.flatnonzero(rows[:, cols.index("guard")])]
                                      if self.controller == "nn" else [])}
-            out.append(Result(cols, np.ascontiguousarray(rows), tuple(final[i].tolist()), self.trajectory.dt, info))
+            out.append(Result(cols, np.ascontiguousarray(rows), tuple(final[i].tolist()), self.trajectory.dt, info,
+                              robot=self.robot))
         return out
 
 
