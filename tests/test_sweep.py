@@ -91,9 +91,9 @@ def test_example_sweep_runs_and_rows_equal_the_single_loop(tmp_path, capsys):
     ('[sweep]\nname = ""\ncount = 2', "sweep.name:"),
     ('', "sweep: nothing to sweep (no [sweep] table, [grid] or [random])"),
     ('[sweep]\nname = "x"\n[base.network]\nlearning_rate = 0.5', "sweep: nothing to sweep (no [grid] or [random] axes)"),
-    ('[sweep]\ncount = 3000000', "sweep: 3000000 rollouts (sweep.count 3000000) exceed the limit of 1000000"),
+    ('[sweep]\ncount = 3000000', "sweep: 3000000 rollouts (sweep.count 3000000) exceed the limit of 200000"),
     ('[sweep]\ncount = 1000\nscenarios = ["nominal", "noise"]\n[grid]\n"network.learning_rate" = '
-     '{ linspace = [0.1, 1.0, 501] }', "sweep: 1002000 rollouts (2 scenarios x 501 network.learning_rate x "
+     '{ linspace = [0.1, 1.0, 101] }', "sweep: 202000 rollouts (2 scenarios x 101 network.learning_rate x "
                                         "sweep.count 1000) exceed the limit"),
     ('[grid]\n"network.learning_rate" = { linspace = [0.1, 1.0, 1e12] }',
      "grid.network.learning_rate.linspace: n = 1000000000000 is more than"),

@@ -67,7 +67,7 @@ PERTURB_FIELDS = {
 SCENARIOS = SCENARIO_NAMES
 
 #: Refuse sweeps of more rollouts than this (a memory and time guard, docs/decisions.md#sweep-size).
-MAX_ROLLOUTS = 1_000_000
+MAX_ROLLOUTS = 200_000
 #: Seconds to wait for a Dask scheduler (``--dask``) before giving up; nothing is written before.
 DASK_CONNECT_TIMEOUT = 5
 _NAME_CHARS = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.-")
@@ -925,6 +925,7 @@ def finish_sweep(sweep: Sweep, out, figures: bool = True, echo=print) -> dict:
         w = csv.writer(fh)
         w.writerow(cols)
         w.writerows(all_rows)
+    del all_rows  # (memory: the rows are read back as dicts next)
     results = read_results(out / "results.csv")
     summary = summarize(sweep, results)
     text = summary_table(sweep, results, summary)
