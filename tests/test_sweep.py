@@ -224,7 +224,7 @@ def test_resume_refuses_a_changed_sweep(tmp_path):
 
 
 def test_worker_processes_give_the_same_rows(tmp_path):
-    sweep = load_sweep(_write(tmp_path, SMALL.format(count=2, chunk=2, n_lr=3)))
+    sweep = load_sweep(_write(tmp_path, SMALL.format(count=2, chunk=1, n_lr=3)))  # 6 chunks: the window of 4 refills
     run_sweep(sweep, tmp_path / "one", workers=1, progress=False, figures=False, echo=lambda *a: None)
     run_sweep(sweep, tmp_path / "two", workers=2, progress=False, figures=False, echo=lambda *a: None)
     assert (tmp_path / "one" / "results.csv").read_text() == (tmp_path / "two" / "results.csv").read_text()
@@ -277,9 +277,12 @@ def test_failed_rollouts_are_rows_not_crashes(tmp_path):
     assert summary["status"] == {"ok": 1, "diverged": 1}
 
 
-def test_dask_cluster_runs_the_same_chunks(tmp_path):
+def test_dask_cluster_runs_the_same_chunks(tmp_path, monkeypatch):
     distributed = pytest.importorskip("distributed", reason="dask[distributed] not installed (extra: distributed)")
-    sweep = load_sweep(_write(tmp_path, SMALL.format(count=2, chunk=2, n_lr=2)))
+    import mecanum.sweep as sw
+
+    monkeypatch.setattr(sw, "_DASK_WINDOW", 1)  # one chunk in flight: each finished one submits the next
+    sweep = load_sweep(_write(tmp_path, SMALL.format(count=2, chunk=1, n_lr=2)))
     run_sweep(sweep, tmp_path / "local", workers=1, progress=False, figures=False, echo=lambda *a: None)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                                   dashboard_address=None) as cluster:

@@ -39,8 +39,10 @@ def run(args) -> int:
                   progress=not args.no_progress, figures=not args.no_figures)
     except KeyboardInterrupt:
         import sys
+        from pathlib import Path
 
-        print(f"mecanum: the finished chunks are kept in {out}/chunks; finish the sweep with: "
-              f"mecanum sweep {args.sweep_file} --out {out} --resume", file=sys.stderr)
+        if (Path(out) / "chunks").is_dir():  # (not when stopped before anything was written)
+            print(f"mecanum: the finished chunks are kept in {out}/chunks; finish the sweep with: "
+                  f"mecanum sweep {args.sweep_file} --out {out} --resume", file=sys.stderr)
         raise
     return 0
