@@ -22,7 +22,7 @@ from .fields import ConfigError, Spec, closest, spec, validate_value
 __all__ = [
     "ConfigError", "Config", "RobotConfig", "TrajectoryConfig", "ControllerConfig", "NetworkConfig",
     "SimulationConfig", "PidConfig", "HolonomicConfig", "MpcConfig", "PhysicsConfig", "load_config",
-    "config_from_dict", "to_toml", "markdown_table", "iter_fields", "check", "to_dict",
+    "config_from_dict", "to_toml", "markdown_table", "iter_fields", "check", "to_dict", "read_toml",
     # re-exported from .fields, where the checks live
     "Spec", "spec", "validate_value",
 ]
@@ -372,22 +372,29 @@ def config_from_dict(data: dict) -> Config:
     return cfg
 
 
-def load_config(path=None) -> Config:
-    """Load and validate the TOML configuration file at ``path``; None gives the defaults."""
-    if path is None:
-        return config_from_dict({})
+def read_toml(path, option: str = "--config") -> dict:
+    """Parse a TOML file as data (never executed); unreadable or invalid files raise ConfigError.
+
+    ``option`` names where the file came from, for the message (``--config: no such file x``).
+    """
     p = Path(path)
     try:
         text = p.read_bytes().decode("utf-8")
     except FileNotFoundError:
-        raise ConfigError(f"--config: no such file {p}") from None
+        raise ConfigError(f"{option}: no such file {p}") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"--config: cannot read {p} ({exc.__class__.__name__})") from None
+        raise ConfigError(f"{option}: cannot read {p} ({exc.__class__.__name__})") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p.name}: not valid TOML ({exc})") from None
-    return config_from_dict(data)
+
+
+def load_config(path=None) -> Config:
+    """Load and validate the TOML configuration file at ``path``; None gives the defaults."""
+    if path is None:
+        return config_from_dict({})
+    return config_from_dict(read_toml(path))
 
 
 def to_dict(cfg: Config) -> dict:

@@ -34,13 +34,12 @@ import itertools
 import json
 import math
 import os
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from .batch import PER_ROLLOUT_FIELDS, Perturbation, batchable, rollout_arrays, single_rollout
-from .config import SCENARIO_NAMES, ConfigError, config_from_dict, iter_fields, to_dict, validate_value
+from .config import SCENARIO_NAMES, ConfigError, config_from_dict, iter_fields, read_toml, to_dict, validate_value
 
 __all__ = ["Sweep", "load_sweep", "sweep_from_dict", "plan", "materialize", "plan_chunks", "run_chunk", "run_sweep",
            "PERTURB_FIELDS",
@@ -435,12 +434,7 @@ def sweep_from_dict(data: dict, base_dir: Path | None = None) -> Sweep:
         p = Path(sw["base"])
         if not p.is_absolute() and base_dir is not None:
             p = base_dir / p
-        if not p.is_file():
-            raise ConfigError(f"sweep.base: no such file {p}")
-        try:
-            base_cfg = tomllib.loads(p.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-            raise ConfigError(f"sweep.base: cannot read {p} ({exc})") from None
+        base_cfg = read_toml(p, "sweep.base")
         load_config(p)  # validated on its own first, so its errors name its own fields
     inline = data.get("base", {})
     if not isinstance(inline, dict):
@@ -502,16 +496,7 @@ def sweep_from_dict(data: dict, base_dir: Path | None = None) -> Sweep:
 def load_sweep(path) -> Sweep:
     """Load and validate a sweep file (TOML); raises ConfigError naming the problem."""
     p = Path(path)
-    try:
-        text = p.read_bytes().decode("utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"SWEEP: no such file {p}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"SWEEP: cannot read {p} ({exc.__class__.__name__})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p.name}: not valid TOML ({exc})") from None
+    data = read_toml(p, "SWEEP")
     return sweep_from_dict(data, p.parent)
 
 

@@ -15,8 +15,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..config import ControllerConfig
 from ..geometry import wrap_angle_scalar
 from .base import register
+
+_DEFAULT = ControllerConfig()  # the schedules' defaults are the configuration table's
 
 __all__ = ["ConstantGains", "ErrorGains", "SpeedGains", "ReferenceController", "make_schedule", "tracking_errors"]
 
@@ -25,7 +28,7 @@ __all__ = ["ConstantGains", "ErrorGains", "SpeedGains", "ReferenceController", "
 class ConstantGains:
     """K_i = a_i: constant gains ``a`` = (a_1, a_2, a_3) in 1/s."""
 
-    a: tuple[float, float, float] = (3.0, 3.0, 3.0)
+    a: tuple[float, float, float] = tuple(_DEFAULT.a)
 
     def __call__(self, t, ex, ey, eph, vd, omd):
         """Gains (K1, K2, K3) in 1/s at time t (s) for robot-frame errors and reference speeds."""
@@ -39,8 +42,8 @@ class ErrorGains:
     ``a``: base gains (1/s); ``b``: slopes per unit error (1/(s m), 1/(s m), 1/(s rad)).
     """
 
-    a: tuple[float, float, float] = (3.0, 3.0, 3.0)
-    b: tuple[float, float, float] = (5.0, 5.0, 5.0)
+    a: tuple[float, float, float] = tuple(_DEFAULT.a)
+    b: tuple[float, float, float] = tuple(_DEFAULT.b)
 
     def __call__(self, t, ex, ey, eph, vd, omd):
         """Gains (K1, K2, K3) in 1/s."""
@@ -56,9 +59,9 @@ class SpeedGains:
     |Omega_d| (1/rad).
     """
 
-    a: tuple[float, float, float] = (3.0, 3.0, 3.0)
-    c_v: float = 5.0
-    c_w: float = 1.0
+    a: tuple[float, float, float] = tuple(_DEFAULT.a)
+    c_v: float = _DEFAULT.c_v
+    c_w: float = _DEFAULT.c_w
 
     def __call__(self, t, ex, ey, eph, vd, omd):
         """Gains (K1, K2, K3) in 1/s."""
