@@ -73,3 +73,10 @@ def test_video_option_checked_before_running(tmp_path):
     r = mecanum("run", "--out", str(tmp_path / "o"), "--video", str(tmp_path / "v.avi"))
     assert r.returncode == 2 and "--video: must end in .mp4 or .gif" in r.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_mpc_solver_falling_short_is_warned(tmp_path):
+    f = tmp_path / "c.toml"
+    f.write_text('[controller]\ntype = "mpc"\n[mpc]\nmax_iter = 1\n[trajectory]\npath = "circle"\n')
+    r = mecanum("run", "--config", str(f), "--out", str(tmp_path / "o"), "--no-figures", "--no-compare")
+    assert r.returncode == 0 and "mecanum: warning: the MPC's QP stopped short" in r.stderr

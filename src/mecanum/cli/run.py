@@ -63,6 +63,9 @@ def run(args) -> int:
     t0 = time.perf_counter()
     result = run_config(cfg, trajectory=traj)
     sim_s = time.perf_counter() - t0
+    if "qp_fallback" in result and result["qp_fallback"].mean() > 0.5:
+        warn(f"the MPC's QP stopped short at {100 * result['qp_fallback'].mean():.0f} % of the steps and reused "
+             "its previous plan; raise mpc.max_iter or loosen its tolerances")
     rows = []
     pre = None
     if not args.no_compare:
