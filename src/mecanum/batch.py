@@ -19,137 +19,32 @@ is marked failed with the step, the way the single loop raises at that step; the
 go on. Summary metrics are accumulated step by step and finished by
 :func:`mecanum.metrics.metrics_from_sums` (the definitions :func:`mecanum.metrics.tracking_metrics`
 shares), so no per-step log is kept unless asked for.
+
+This module holds the loop (:class:`BatchSimulation`) and :func:`batch_from_configs`; the rest
+lives beside it and is re-exported here: :mod:`mecanum.batch_math` (the loop's array helpers),
+:mod:`mecanum.batch_result` (:class:`BatchResult`, metric finishing, per-rollout logs) and
+:mod:`mecanum.batch_rollouts` (:class:`Perturbation`, what a batch shares, rollout arrays from
+configs, the single-loop oracle :func:`single_rollout`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
+from .batch_math import _as_rows, _exp_libm, _out, _sigmoid, noise_source, wrap_angle_like_scalar
+from .batch_result import STATUS, BatchResult, finish_metrics, result_logs
+from .batch_rollouts import (BATCH_SCENARIOS, PER_ROLLOUT_FIELDS, Perturbation, batchable, rollout_arrays,
+                             rollout_world, single_rollout, structure_key)
 from .config import ConfigError, ControllerConfig, NetworkConfig, SimulationConfig
-from .controllers.network import param_names
-from .metrics import metrics_from_sums
-from .simulate import BASE_COLUMNS, Result
 
 __all__ = ["BatchSimulation", "BatchResult", "Perturbation", "STATUS", "wrap_angle_like_scalar",
            "batch_from_configs", "single_rollout", "rollout_arrays"]
 
-_PI = math.pi
-_TWO_PI = 2.0 * math.pi
-_FOUR_PI = 4.0 * math.pi
-#: Status codes of a rollout: finished, network diverged (guard "stop"), measured pose non-finite.
-STATUS = ("ok", "diverged", "pose_error")
-_PLANT_COLUMNS = ("w_fl_act", "w_fr_act", "w_rl_act", "w_rr_act")
 # BatchSimulation's defaults are the config table's (never repeated literals), so a bare
 # BatchSimulation(traj, robot, B) runs the same loop as the default configuration.
 _CTL, _NET, _SIM = ControllerConfig(), NetworkConfig(), SimulationConfig()
-
-
-def wrap_angle_like_scalar(a: np.ndarray) -> np.ndarray:
-    """Wrap angles to (-pi, pi] with exactly the results of :func:`mecanum.geometry.wrap_angle_scalar`.
-
-    (:func:`mecanum.geometry.wrap_angle` uses ``np.mod`` and may differ from the scalar
-    twin in the last bit; the batch loop must match the scalar loop.) ``fmod(y, 2 pi)`` is
-    slow in numpy; for |y| < 4 pi it equals y, y - 2 pi or y + 2 pi, each subtraction
-    exact (Sterbenz), which is what is computed here; larger inputs use ``np.fmod``.
-    """
-    y = np.asarray(a, dtype=float) + _PI
-    if not y.size:
-        return y
-    lo, hi = y.min(), y.max()
-    # Branch-free selects: w - 2 pi * (mask) subtracts exactly 2 pi or exactly 0.0 (np.where
-    # is several times slower on unpredictable masks).
-    if -_FOUR_PI < lo and hi < _FOUR_PI:  # (NaN fails both tests and takes np.fmod)
-        w = y
-        if hi >= _TWO_PI:
-            w = w - _TWO_PI * (w >= _TWO_PI)
-        if lo <= -_TWO_PI:
-            w = w + _TWO_PI * (w <= -_TWO_PI)
-        if lo < 0.0:
-            w = w + _TWO_PI * (w < 0.0)
-    else:
-        w = np.fmod(y, _TWO_PI)
-        w = w + _TWO_PI * (w < 0.0)
-    w = w - _PI
-    m = w.min()
-    if m <= -_PI or m != m:
-        w = w + _TWO_PI * (w <= -_PI)
-    return w
-
-
-@dataclass(frozen=True)
-class Perturbation:
-    """What a rollout's world does differently from its configuration (sweep parameters ``perturb.*``).
-
-    offset : (dx, dy, dphi)
-        Added to the start pose (m, m, rad): the configured ``simulation.initial_pose``,
-        else the trajectory's first sample.
-    noise : (sigma_xy, sigma_phi) or None
-        Gaussian measurement noise (m, rad) from the rollout's ``simulation.seed``;
-        None (or both zero) means none (docs/decisions.md#zero-noise).
-    radius_error : 4 floats
-        Relative error of each true wheel radius (FL, FR, RL, RR): r_i = r (1 + e_i).
-    """
-
-    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    noise: tuple[float, float] | None = None
-    radius_error: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
-
-    @property
-    def noisy(self) -> bool:
-        return self.noise is not None and (self.noise[0] != 0.0 or self.noise[1] != 0.0)
-
-
-class BatchResult:
-    """What a batch run returns.
-
-    ``metrics``: dict of arrays of length B, keyed as :func:`mecanum.metrics.tracking_metrics`
-    (NaN for a failed rollout); ``status``: array of codes into :data:`STATUS`; ``fail_step``:
-    the control step a rollout failed at (-1 if it did not); ``messages``: one line per
-    failed rollout (None otherwise); ``results``: per-rollout :class:`~mecanum.simulate.Result`
-    logs when asked for (rows up to the failure), else None; ``final_pose`` (B, 3).
-    """
-
-    def __init__(self, metrics, status, fail_step, messages, final_pose, results=None):
-        self.metrics = metrics
-        self.status = status
-        self.fail_step = fail_step
-        self.messages = messages
-        self.final_pose = final_pose
-        self.results = results
-
-    def __len__(self) -> int:
-        return len(self.status)
-
-    def status_names(self) -> list[str]:
-        return [STATUS[s] for s in self.status]
-
-    def rows(self) -> list[dict]:
-        """One flat dict per rollout: status, fail_step, then every metric (plain floats/ints)."""
-        out = []
-        keys = list(self.metrics)
-        for i in range(len(self)):
-            row = {"status": STATUS[int(self.status[i])], "fail_step": int(self.fail_step[i])}
-            for k in keys:
-                v = self.metrics[k][i]
-                row[k] = int(v) if k in ("steps", "guard_events", "pose_faults") and np.isfinite(v) else float(v)
-            out.append(row)
-        return out
-
-
-def _as_rows(value, b: int, width: int, name: str) -> np.ndarray:
-    a = np.asarray(value, dtype=float)
-    if a.ndim == 1 and width > 0 and a.shape == (width,):
-        a = np.broadcast_to(a, (b, width))
-    if width == 0:
-        a = np.broadcast_to(a, (b,)) if a.ndim == 0 else a
-        if a.shape != (b,):
-            raise ValueError(f"batch: {name} must be a scalar or have shape ({b},) (got {a.shape})")
-    elif a.shape != (b, width):
-        raise ValueError(f"batch: {name} must have shape ({width},) or ({b}, {width}) (got {a.shape})")
-    return np.array(a, dtype=float)  # own, contiguous copy
 
 
 class BatchSimulation:
@@ -248,27 +143,6 @@ class BatchSimulation:
         self.exact_exp = bool(exact_exp)
 
     # ------------------------------------------------------------------------------------
-    def _noise_source(self, n_steps: int, block: int = 64):
-        """A function k -> (B, 3) standard normals of step k (zeros for rollouts without noise).
-
-        Each noisy rollout owns ``default_rng(seed)`` and draws 3 numbers per step in order,
-        as the single loop does; drawn in blocks of steps to keep Python calls few.
-        """
-        noisy = np.flatnonzero((self.noise[:, 0] != 0.0) | (self.noise[:, 1] != 0.0))
-        gens = [np.random.default_rng(int(self.seeds[i])) for i in noisy]
-        buf = np.zeros((block, self.B, 3))
-        state = {"start": -block}
-
-        def draw(k):
-            if k >= state["start"] + block:
-                state["start"] = k
-                m = min(block, n_steps - k)
-                for j, i in enumerate(noisy):
-                    buf[:m, i, :] = gens[j].standard_normal((m, 3))
-            return buf[k - state["start"]]
-
-        return noisy, draw
-
     def run(self, logs: bool = False) -> BatchResult:
         """Run every control step of every rollout; per-step logs only when ``logs`` is true."""
         with np.errstate(all="ignore"):
@@ -328,7 +202,7 @@ class BatchSimulation:
         exact = self.exact
         noise = self.noise
         if noise is not None:
-            noisy_idx, draw = self._noise_source(n)
+            noisy_idx, draw = noise_source(noise, self.seeds, n)
             sxy, snp = noise[:, 0].copy(), noise[:, 1].copy()
             noisy_mask = np.zeros(B, dtype=bool)
             noisy_mask[noisy_idx] = True
@@ -586,194 +460,11 @@ class BatchSimulation:
         steps = np.where(alive, n, fail_step)
         acc = (e_max, e_sq, e_sum, e_abs, np.sqrt(pos_qmax), pos_sq, effort, wmax)
         nn = (du_max, dw_max, cost, cost_max, guard_count) if is_nn else None
-        metrics = self._finish(dt, steps, acc, nn, alive)
+        metrics = finish_metrics(dt, steps, acc, nn, alive)
         final = np.column_stack([x, y, phi])
-        results = self._results(log_rows, alive, fail_step, final) if logs else None
+        results = (result_logs(self.controller, self.hidden, self.trajectory, self.robot, log_rows, alive,
+                               fail_step, final) if logs else None)
         return BatchResult(metrics, status, fail_step, messages, final, results)
-
-    def _finish(self, dt, steps, acc, nn, alive):
-        """The metric arrays from the accumulations (:func:`mecanum.metrics.metrics_from_sums`: one definition
-        for both loops). The wheel-speed deviation ``dw_max`` was accumulated with this robot's J."""
-        e_max, e_sq, e_sum, e_abs, pos_max, pos_sq, effort, wmax = acc
-        sums = dict(e_max=e_max, e_sq=e_sq, e_sum=e_sum, e_abs=e_abs, pos_max=pos_max, pos_sq=pos_sq, effort=effort,
-                    wheel_max=wmax, pose_faults=np.zeros(len(steps)))  # a bad pose stops the rollout: no fault held
-        if nn is not None:
-            du_max, dw_max, cost_last, cost_max, guard_count = nn
-            sums.update(du_max=du_max, dw_max=dw_max, cost_last=cost_last, cost_max=cost_max, guard_events=guard_count)
-        m = {k: np.array(v, dtype=float) for k, v in metrics_from_sums(steps, dt, **sums).items()}  # own copies
-        failed = ~alive
-        if failed.any():  # a failed rollout has no metrics (docs/decisions.md#failed-rollouts)
-            for key, v in m.items():
-                if key != "steps":
-                    v[failed] = np.nan
-        return m
-
-    def _results(self, log_rows, alive, fail_step, final):
-        cols = list(BASE_COLUMNS)
-        if self.controller == "nn":
-            cols += ["ur1", "ur2", "ur3", "un1", "un2", "un3", "cost", "guard", *param_names(self.hidden)]
-        elif self.controller == "reference":
-            cols += ["ur1", "ur2", "ur3"]
-        cols += list(_PLANT_COLUMNS)
-        out = []
-        if log_rows:
-            data = np.stack([r for r, _ in log_rows], axis=0)  # (N, B, ncols)
-            live = np.stack([a for _, a in log_rows], axis=0)  # (N, B)
-        for i in range(self.B):
-            rows = data[live[:, i], i, :] if log_rows else np.zeros((0, len(cols)))
-            info = {"controller": self.controller, "status": STATUS[0] if alive[i] else "failed",
-                    "fail_step": int(fail_step[i]),
-                    "guard_events": ([int(k) for k in np.flatnonzero(rows[:, cols.index("guard")])]
-                                     if self.controller == "nn" else [])}
-            out.append(Result(cols, np.ascontiguousarray(rows), tuple(final[i].tolist()), self.trajectory.dt, info,
-                              robot=self.robot))
-        return out
-
-
-def _exp_libm(x: np.ndarray) -> np.ndarray:
-    """exp by Python's ``math.exp`` element by element: bit-identical to the single loop, slow."""
-    return np.fromiter(map(math.exp, x.ravel().tolist()), dtype=float, count=x.size).reshape(x.shape)
-
-
-def _sigmoid(z: np.ndarray, exp=np.exp) -> np.ndarray:
-    """The network's sigmoid by the operations of the scalar ``_sig`` (one branch per sign)."""
-    e = exp(-np.abs(z))
-    # numerator 1 where z >= 0, else e (e <= 1 for z >= 0 and e > 0 for z < 0): a branch-free select
-    return np.maximum(e, z >= 0.0) / (1.0 + e)
-
-
-def _out(W2, act, d2, h):
-    """u_n = W2 a + b2 as a (3, B) block, summed over hidden units left to right like FastNetwork."""
-    u = W2[:, 0] * act[0]
-    for i in range(1, h):
-        u += W2[:, i] * act[i]
-    u += d2
-    return u
-
-
-# ----------------------------------------------------------------------------------------
-# From configurations: the shared part, the per-rollout arrays, and the single-loop oracle.
-# ----------------------------------------------------------------------------------------
-#: Config fields the batch may vary per rollout; every other field must be the same in a batch.
-PER_ROLLOUT_FIELDS = frozenset({
-    "controller.a", "controller.b", "controller.c_v", "controller.c_w",
-    "network.learning_rate", "network.init", "network.init_scale", "network.seed", "network.weight_bound",
-    "network.output_bound",
-    "simulation.initial_pose", "simulation.seed", "simulation.max_pose_jump",
-    "scenario.offset", "scenario.noise_xy", "scenario.noise_phi", "scenario.radius_mismatch",
-})
-
-
-def structure_key(cfg) -> tuple:
-    """What rollouts must share to run in one batch: every field outside :data:`PER_ROLLOUT_FIELDS`."""
-    from .config import iter_fields
-
-    key = []
-    for sec, name, _default, _spec in iter_fields():
-        if f"{sec}.{name}" in PER_ROLLOUT_FIELDS:
-            continue
-        v = getattr(getattr(cfg, sec), name)
-        key.append((sec, name, tuple(map(tuple, v)) if isinstance(v, list) and v and isinstance(v[0], list)
-                    else tuple(v) if isinstance(v, list) else v))
-    return tuple(key)
-
-
-def batchable(cfg) -> str | None:
-    """None when ``cfg`` can run in the batch simulator, else the reason it cannot."""
-    if cfg.simulation.plant != "kinematic":
-        return f"simulation.plant = {cfg.simulation.plant!r} (only the kinematic plant is vectorised)"
-    if cfg.controller.type not in ("nn", "reference", "feedforward"):
-        return f"controller.type = {cfg.controller.type!r} (the batch runs nn, reference and feedforward)"
-    if cfg.scenario.name not in BATCH_SCENARIOS:
-        return f"scenario.name = {cfg.scenario.name!r} (the batch models {', '.join(BATCH_SCENARIOS)})"
-    if cfg.simulation.on_bad_pose != "stop":
-        return "simulation.on_bad_pose = 'hold' (the batch stops a rollout at a bad pose)"
-    return None
-
-
-def _initial_params(cfg):
-    from .controllers.network import initial_params
-    from .controllers.neural import read_weights_csv
-
-    n = cfg.network
-    if n.weights_file:
-        return read_weights_csv(n.weights_file, n.hidden)
-    if n.init == "zeros":  # no generator needed (making one costs more than the zeros)
-        return [0.0] * (7 * n.hidden + 3)
-    return initial_params(n.hidden, n.init, n.init_scale, np.random.default_rng(n.seed))
-
-
-#: Scenarios (``scenario.name``) the batch models; the others (actuator lag, pushes) run in the single loop.
-BATCH_SCENARIOS = ("nominal", "offset", "noise", "wheel_mismatch")
-
-
-def rollout_world(cfg, traj, pert: Perturbation):
-    """(start pose or None, noise or None, true wheel radii or None) of one rollout.
-
-    The configured scenario (:func:`mecanum.scenarios.setup`: its start pose, noise, true
-    radii) first, then the perturbation: its offset is added to that start (or to the path's
-    first sample), its noise replaces the scenario's, its radius errors scale the true radii.
-    Both loops take a rollout's world from here, so they agree by construction.
-    """
-    from .experiment import build_robot
-    from .scenarios import setup
-
-    sc = setup(cfg.scenario.name, cfg.scenario, traj, build_robot(cfg))
-    start = sc.initial_pose if sc.initial_pose is not None else cfg.simulation.initial_pose
-    if pert.offset != (0.0, 0.0, 0.0):
-        if start is None:
-            start = (float(traj.x[0]), float(traj.y[0]), float(traj.phi[0]))
-        start = tuple(float(b) + float(o) for b, o in zip(start, pert.offset))
-    noise = tuple(pert.noise) if pert.noisy else sc.noise
-    radii = sc.plant_options.get("wheel_radii")
-    if pert.radius_error != (0.0, 0.0, 0.0, 0.0):
-        base = radii if radii is not None else (cfg.robot.wheel_radius,) * 4
-        radii = tuple(b * (1.0 + e) for b, e in zip(base, pert.radius_error))
-    return start, noise, radii
-
-
-def rollout_arrays(configs, perturbations, trajectory, check: bool = True) -> dict:
-    """Keyword arrays for :class:`BatchSimulation` from per-rollout configs and perturbations.
-
-    All configs must share :func:`structure_key` (checked unless ``check`` is false, for callers
-    that built them so); the first one gives the shared part.
-    """
-
-    cfgs = list(configs)
-    perts = list(perturbations) if perturbations is not None else [Perturbation()] * len(cfgs)
-    if len(perts) != len(cfgs):
-        raise ValueError("rollout_arrays: one perturbation per config")
-    c0 = cfgs[0]
-    why = batchable(c0)
-    if why:
-        raise ConfigError(f"batch: cannot vectorise {why}")
-    k0 = structure_key(c0)
-    for i, c in enumerate(cfgs[1:] if check else [], 1):
-        if structure_key(c) != k0:
-            diff = next(f"{s}.{n}" for (s, n, v), (_, _, w) in zip(k0, structure_key(c)) if v != w)
-            raise ConfigError(f"batch: rollout {i} differs from rollout 0 in {diff}, which a batch must share")
-    r = c0.robot.wheel_radius
-    t0 = (float(trajectory.x[0]), float(trajectory.y[0]), float(trajectory.phi[0]))
-    starts, noises, radii = [], [], []
-    for c, p in zip(cfgs, perts):
-        st, nz, rd = rollout_world(c, trajectory, p)
-        starts.append(st if st is not None else t0)
-        noises.append(nz if nz is not None else (0.0, 0.0))
-        radii.append(rd if rd is not None else (r, r, r, r))
-    kw = dict(
-        controller=c0.controller.type, schedule=c0.controller.schedule,
-        a=[c.controller.a for c in cfgs], b=[c.controller.b for c in cfgs],
-        c_v=[c.controller.c_v for c in cfgs], c_w=[c.controller.c_w for c in cfgs],
-        hidden=c0.network.hidden, input_frame=c0.network.input_frame, order=c0.network.order,
-        guard=c0.network.guard, weight_bound=[c.network.weight_bound for c in cfgs],
-        output_bound=[c.network.output_bound for c in cfgs],
-        learning_rate=[c.network.learning_rate for c in cfgs],
-        initial_pose=starts, noise=noises, seeds=[c.simulation.seed for c in cfgs], wheel_radii=radii,
-        max_pose_jump=[c.simulation.max_pose_jump for c in cfgs], integrator=c0.simulation.integrator,
-    )
-    if c0.controller.type == "nn":
-        kw["params"] = [_initial_params(c) for c in cfgs]
-    return kw
 
 
 def batch_from_configs(configs, perturbations=None, trajectory=None, exact_exp: bool = False) -> BatchSimulation:
@@ -784,41 +475,3 @@ def batch_from_configs(configs, perturbations=None, trajectory=None, exact_exp: 
     traj = trajectory if trajectory is not None else build_trajectory(cfgs[0])
     kw = rollout_arrays(cfgs, perturbations, traj)
     return BatchSimulation(traj, build_robot(cfgs[0]), len(cfgs), exact_exp=exact_exp, **kw)
-
-
-def single_rollout(cfg, perturbation: Perturbation | None = None, trajectory=None):
-    """The same rollout by the single-robot loop (:class:`~mecanum.simulate.Simulation`): the oracle.
-
-    Without a perturbation this is exactly :func:`mecanum.experiment.run_config` (through
-    :func:`mecanum.scenarios.build_simulation`). Returns the :class:`~mecanum.simulate.Result`;
-    raises as the single loop does (DivergenceError, PoseError, PlantError). Works for any
-    plant, controller and scenario (no vectorisation).
-    """
-    import dataclasses
-
-    from .experiment import build_controller, build_robot, build_trajectory
-    from .scenarios import build_simulation, setup
-    from .simulate import Simulation
-
-    p = perturbation or Perturbation()
-    traj = trajectory if trajectory is not None else build_trajectory(cfg)
-    ctl = build_controller(cfg)
-    if p == Perturbation():
-        return build_simulation(cfg, traj, ctl).run(cfg.simulation.seed)
-    if cfg.simulation.plant != "kinematic":
-        raise ConfigError("perturb.*: only the kinematic plant takes sweep perturbations; use scenario.* fields")
-    from .plants.kinematic import KinematicPlant
-
-    model = build_robot(cfg)
-    sc = setup(cfg.scenario.name, cfg.scenario, traj, model)
-    if sc.max_wheel_speed is not None:
-        model = dataclasses.replace(model, max_wheel_speed=sc.max_wheel_speed)
-    start, noise, radii = rollout_world(cfg, traj, p)
-    options = dict(sc.plant_options)
-    if radii is not None:
-        options["wheel_radii"] = radii
-    plant = KinematicPlant(dataclasses.replace(model, max_wheel_speed=None), integrator=cfg.simulation.integrator,
-                           **options)
-    sim = Simulation(traj, ctl, plant, model, start, noise, on_bad_pose=cfg.simulation.on_bad_pose,
-                     max_pose_jump=cfg.simulation.max_pose_jump)
-    return sim.run(cfg.simulation.seed)
