@@ -141,7 +141,8 @@ def test_lazy_plan_equals_grouping_every_rollout(structural_random):
     grouping the fully built rollouts one by one (the plan before it was made lazy)."""
     import json
 
-    from mecanum.sweep import _split, materialize, plan
+    from mecanum.sweep import materialize, plan
+    from mecanum.sweep_chunks import _split
 
     rand = {"perturb.offset_x": {"dist": "uniform", "low": 0.0, "high": 0.1, "seed": 1}}
     if structural_random:
@@ -169,7 +170,7 @@ def test_lazy_plan_equals_grouping_every_rollout(structural_random):
 
 def test_unreachable_dask_scheduler_leaves_out_untouched(tmp_path, monkeypatch, capsys):
     pytest.importorskip("distributed", reason="dask[distributed] not installed (extra: distributed)")
-    import mecanum.sweep as sw
+    import mecanum.sweep_run as sw
 
     monkeypatch.setattr(sw, "DASK_CONNECT_TIMEOUT", 1)
     p = _write(tmp_path, SMALL.format(count=1, chunk=4, n_lr=2))
@@ -234,7 +235,7 @@ def test_worker_processes_give_the_same_rows(tmp_path):
 def test_single_loop_path_gives_the_batch_rows(monkeypatch, tmp_path, robot):
     """Groups the batch cannot take (physics, other controllers) run one by one: same rows, every
     metric, also for a robot other than the paper's (the wheel-speed deviation by its J)."""
-    import mecanum.sweep as sw
+    import mecanum.sweep_chunks as sw
 
     sweep = load_sweep(_write(tmp_path, SMALL.format(count=2, chunk=8, n_lr=2) + robot))
     chunk = plan_chunks(sweep)[0]
@@ -279,7 +280,7 @@ def test_failed_rollouts_are_rows_not_crashes(tmp_path):
 
 def test_dask_cluster_runs_the_same_chunks(tmp_path, monkeypatch):
     distributed = pytest.importorskip("distributed", reason="dask[distributed] not installed (extra: distributed)")
-    import mecanum.sweep as sw
+    import mecanum.sweep_run as sw
 
     monkeypatch.setattr(sw, "_DASK_WINDOW", 1)  # one chunk in flight: each finished one submits the next
     sweep = load_sweep(_write(tmp_path, SMALL.format(count=2, chunk=1, n_lr=2)))
