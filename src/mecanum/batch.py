@@ -35,8 +35,8 @@ import numpy as np
 
 from .batch_math import _as_rows, _exp_libm, _out, _sigmoid, noise_source, wrap_angle_like_scalar
 from .batch_result import STATUS, BatchResult, finish_metrics, result_logs
-from .batch_rollouts import (BATCH_SCENARIOS, PER_ROLLOUT_FIELDS, Perturbation, batchable, rollout_arrays,
-                             rollout_world, single_rollout, structure_key)
+from .batch_rollouts import (BATCH_SCENARIOS, PER_ROLLOUT_FIELDS, Perturbation, batchable,  # noqa: F401
+                             rollout_arrays, rollout_world, single_rollout, structure_key)  # (re-exported)
 from .config import ConfigError, ControllerConfig, NetworkConfig, SimulationConfig
 
 __all__ = ["BatchSimulation", "BatchResult", "Perturbation", "STATUS", "wrap_angle_like_scalar",

@@ -35,11 +35,12 @@ the summary, :func:`rerun`); figures in :mod:`mecanum.sweep_figures`.
 
 from __future__ import annotations
 
-from .sweep_chunks import chunk_configs, materialize, plan, plan_chunks, run_chunk
+# noqa: F401 below: names re-exported so ``from mecanum.sweep import X`` keeps working
+from .sweep_chunks import chunk_configs, materialize, plan, plan_chunks, run_chunk  # noqa: F401
 from .sweep_file import Sweep, load_sweep, sweep_from_dict
-from .sweep_run import DASK_CONNECT_TIMEOUT, run_sweep
+from .sweep_run import DASK_CONNECT_TIMEOUT, run_sweep  # noqa: F401
 from .sweep_store import read_results
-from .sweep_summary import finish_sweep, rerun, summarize, summary_table
+from .sweep_summary import finish_sweep, rerun, summarize, summary_table  # noqa: F401
 from .sweep_values import MAX_ROLLOUTS, PERTURB_FIELDS, SCENARIOS
 
 __all__ = ["Sweep", "load_sweep", "sweep_from_dict", "plan", "materialize", "plan_chunks", "run_chunk", "run_sweep",
