@@ -8,7 +8,6 @@ differences.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
@@ -85,8 +84,3 @@ class Bezier(Curve):
 
     def __repr__(self) -> str:
         return f"Bezier(degree={self.degree}, start={self.control_points[0].tolist()}, end={self.control_points[-1].tolist()})"
-
-    @staticmethod
-    def binomial(n: int, i: int) -> int:
-        """The exact binomial coefficient C(n, i) of the Bernstein basis (eq. 13)."""
-        return math.comb(n, i)

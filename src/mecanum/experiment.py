@@ -6,8 +6,6 @@ name in their registries, so new ones need no change here.
 
 from __future__ import annotations
 
-import numpy as np
-
 from .config import Config, to_toml
 from .robot import Robot
 
@@ -99,12 +97,7 @@ def write_config(cfg: Config, path, note: str = "") -> None:
         fh.write(to_toml(cfg, header))
 
 
-def seeded_rng(seed: int) -> np.random.Generator:
-    """The one way this package makes randomness: a numpy Generator from an integer seed."""
-    return np.random.default_rng(seed)
-
-
-def pretrain(cfg: Config, trajectory=None):
+def pretrain(cfg: Config):
     """Offline-train the network on reference-controller runs of the configured path (seeded).
 
     Returns a :class:`~mecanum.training.FitReport`; see :mod:`mecanum.training`.

@@ -144,7 +144,6 @@ def save_run_figures(res, traj, out, robot=None) -> list[str]:
     """Write the paper's Figs. 3-12 for a run into folder ``out``; returns the file names."""
     from pathlib import Path
 
-    from .robot import Robot
 
     plt = _plt()
     out = Path(out)
@@ -208,8 +207,9 @@ def save_run_figures(res, traj, out, robot=None) -> list[str]:
     _save(fig, done("fig11_wheel_speeds.png"))
 
     if "ur1" in res and "un1" in res:
-        jac = (robot or Robot()).jacobian()
-        du = np.column_stack([res[f"ur{i}"] - res[f"un{i}"] for i in (1, 2, 3)]) @ jac.T
+        from .metrics import command_deviation
+
+        _, du = command_deviation(res, robot)
         fig, ax = plt.subplots(figsize=(9, 4))
         for j, lab in enumerate(WHEEL_LABELS):
             ax.plot(t, du[:, j], lw=1, label=lab)

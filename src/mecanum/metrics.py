@@ -45,7 +45,6 @@ def tracking_metrics(result, robot=None) -> dict:
     ``robot``'s J (default: the paper's robot), and the final training cost.
     The definitions are :func:`metrics_from_sums`'s, shared with the batch simulator.
     """
-    from .robot import Robot
 
     n = len(result)
     e = np.vstack([result[c] for c in ("ex", "ey", "ephi")])  # (3, N), rows contiguous
@@ -57,12 +56,20 @@ def tracking_metrics(result, robot=None) -> dict:
                 wheel_max=w.max() if n else 0.0,
                 pose_faults=result["pose_fault"].sum() if "pose_fault" in result else 0)
     if "un1" in result:
-        du = np.column_stack([result[f"ur{i}"] - result[f"un{i}"] for i in (1, 2, 3)])
-        jac = (robot or Robot()).jacobian()
-        sums.update(du_max=np.abs(du).max(axis=0), dw_max=np.abs(du @ jac.T).max(),
+        du, dw = command_deviation(result, robot)
+        sums.update(du_max=np.abs(du).max(axis=0), dw_max=np.abs(dw).max(),
                     cost_last=result["cost"][-1], cost_max=result["cost"].max(), guard_events=result["guard"].sum())
     m = metrics_from_sums(n, result.dt, **sums)
     return {k: int(v) if k in _COUNT_KEYS else float(v) for k, v in m.items()}
+
+
+def command_deviation(result, robot=None) -> tuple[np.ndarray, np.ndarray]:
+    """Reference minus network command: u_r - u_n (N, 3) (Fig. 10) and its wheel speeds J (u_r - u_n) (N, 4)
+    in rad/s (Fig. 12), by ``robot``'s J (default: the paper's robot)."""
+    from .robot import Robot
+
+    du = np.column_stack([result[f"ur{i}"] - result[f"un{i}"] for i in (1, 2, 3)])
+    return du, du @ (robot or Robot()).jacobian().T
 
 
 #: Metrics that count (steps, events): ints in :func:`tracking_metrics`'s dict.
