@@ -6,10 +6,8 @@ a run that fails midway leaves nothing new in the output folder.
 
 from __future__ import annotations
 
-import csv
 import json
 
-import numpy as np
 
 from .metrics import PAPER_BOUNDS, format_table, tracking_metrics
 
@@ -50,12 +48,7 @@ def write_run(out, cfg, result, traj, comparison_rows, robot, figures: bool = Tr
         written += ["metrics.json", "log.csv"]
         wcols = [c for c in result.columns if c.startswith(LOG_EXCLUDE_PREFIXES)]
         if wcols:
-            with atomic_writer(stage / "weights.csv") as fh:
-                w = csv.writer(fh)
-                w.writerow(["step", *wcols])
-                data = np.column_stack([result[c] for c in wcols]).tolist()
-                for k, row in enumerate(data):
-                    w.writerow([k, *[repr(v) for v in row]])
+            result.to_csv(stage / "weights.csv", wcols, step_column="step")
             written.append("weights.csv")
         write_config(cfg, stage / "config.toml")
         written.append("config.toml")

@@ -74,17 +74,20 @@ class Result:
         """Number of control steps logged."""
         return len(self.data)
 
-    def to_csv(self, path, columns=None) -> None:
-        """Write the chosen columns (default: all) to ``path`` atomically, full float precision."""
+    def to_csv(self, path, columns=None, step_column: str | None = None) -> None:
+        """Write the chosen columns (default: all) to ``path`` atomically, full float precision.
+
+        ``step_column``: the name of a leading column holding the step index 0..N-1, if wanted.
+        """
         from .io import atomic_writer
 
         cols = list(columns) if columns is not None else self.columns
         idx = [self._index[c] for c in cols]
         with atomic_writer(path) as fh:
             w = csv.writer(fh)
-            w.writerow(cols)
-            for row in self.data[:, idx].tolist():
-                w.writerow([repr(v) for v in row])
+            w.writerow([step_column, *cols] if step_column else cols)
+            for k, row in enumerate(self.data[:, idx].tolist()):
+                w.writerow([k, *map(repr, row)] if step_column else [repr(v) for v in row])
 
     def metrics(self) -> dict:
         """Tracking metrics of this run (see :func:`mecanum.metrics.tracking_metrics`), for its robot."""
