@@ -48,6 +48,73 @@ def test_a_run_starts_without_scipy_optimize():
     assert out.strip() == "[]"
 
 
+def test_the_package_and_the_command_line_import_lazily():
+    """`import mecanum` and the command line's parser import neither numpy nor importlib.metadata; the
+    public names still resolve, list and stay the same objects."""
+    code = ("import sys, mecanum, mecanum.cli; mecanum.cli.build_parser; "
+            "print(sorted(m for m in ('numpy', 'importlib.metadata') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+    import mecanum
+    from mecanum.sim.loop import Simulation
+    from mecanum.version import __version__
+
+    assert mecanum.Simulation is Simulation and mecanum.__version__ == __version__
+    assert set(mecanum.__all__) <= set(dir(mecanum))
+    assert all(getattr(mecanum, name) is not None for name in mecanum.__all__)
+    with pytest.raises(AttributeError, match="no attribute 'simulation'"):
+        mecanum.simulation  # noqa: B018
+
+
+def test_version_option_prints_the_installed_version():
+    from mecanum.version import __version__
+
+    out = subprocess.run([sys.executable, "-m", "mecanum", "--version"], capture_output=True, text=True, check=True)
+    assert out.stdout == f"mecanum {__version__}\n" and out.stderr == ""
+
+
+def test_run_forks_its_drawing_process_before_the_library_is_imported(tmp_path):
+    """`mecanum run` (through main) forks one figure process, before numpy is imported, and draws with it."""
+    code = ("import sys; import mecanum.analysis.drawing as d; seen = []; init = d.DrawingProcess.__init__\n"
+            "def spy(self, *a, **k):\n    seen.append('numpy' in sys.modules); init(self, *a, **k)\n"
+            "d.DrawingProcess.__init__ = spy\nfrom mecanum.cli import main\n"
+            f"code = main(['run', '--no-compare', '--no-animation', '--out', {str(tmp_path / 'r')!r}])\n"
+            "print(code, seen)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip().splitlines()[-1] == "0 [False]"
+    assert (tmp_path / "r" / "fig06_errors.png").is_file()
+
+
+@pytest.mark.parametrize("argv", [["run", "--no-figures"], ["run", "--no-fig"], ["run", "-h"], ["run", "--help"]])
+def test_no_figure_process_is_forked_for_a_run_without_figures(argv):
+    from mecanum.cli.run import prefork
+
+    assert prefork(argv) is None
+
+
+def test_an_unused_early_figure_process_is_stopped(tmp_path, capsys, monkeypatch):
+    """A bad configuration after the early fork: exit 2, the figure process stopped and reaped."""
+    from mecanum.analysis import drawing
+    from mecanum.cli import main
+
+    if drawing.cores() < 2:
+        pytest.skip("one core: no figure process is forked")
+    made = []
+    init = drawing.DrawingProcess.__init__
+
+    def spy(self, *a, **k):
+        init(self, *a, **k)
+        made.append(self)
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[trajectory]\ndt = -1\n")
+    monkeypatch.setattr(drawing.DrawingProcess, "__init__", spy)
+    assert main(["run", "--config", str(bad), "--out", str(tmp_path / "r")]) == 2
+    assert "trajectory.dt" in capsys.readouterr().err
+    assert len(made) == 1 and made[0].pid is not None
+    with pytest.raises(ChildProcessError):
+        os.waitpid(made[0].pid, os.WNOHANG)
+
+
 # --- the drawing process: forked before the data exists, matplotlib imported there once --------------
 def _jobs_into(out, res, traj, robot):
     from mecanum.analysis.figures import run_figure_jobs

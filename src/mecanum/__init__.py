@@ -1,25 +1,44 @@
 """mecanum: trajectory tracking control of four-mecanum-wheel mobile robots.
 
 The public names, nothing else. See the README for a tour and ``docs/`` for decisions.
+
+Each name is imported on first use (PEP 562 module ``__getattr__``), so ``import mecanum`` and the
+command line's start-up pay only for what they use (docs/decisions.md#lazy-package).
 """
 
-from mecanum.version import __version__
+#: Public name -> the module that defines it.
+_PUBLIC = {
+    "Bezier": "mecanum.paths.bezier",
+    "ConfigError": "mecanum.errors", "DivergenceError": "mecanum.errors", "PlantError": "mecanum.errors",
+    "PoseError": "mecanum.errors",
+    "Config": "mecanum.config",
+    "load_config": "mecanum.sim.build",
+    "ConstantGains": "mecanum.controllers", "ErrorGains": "mecanum.controllers", "FeedForward": "mecanum.controllers",
+    "NeuralController": "mecanum.controllers", "ReferenceController": "mecanum.controllers",
+    "SpeedGains": "mecanum.controllers",
+    "Circle": "mecanum.paths.curves", "Lemniscate": "mecanum.paths.curves",
+    "integrate_twist": "mecanum.model.geometry", "robot_frame_error": "mecanum.model.geometry",
+    "tracking_error": "mecanum.model.geometry", "wrap_angle": "mecanum.model.geometry",
+    "KinematicPlant": "mecanum.plants",
+    "Robot": "mecanum.model.robot",
+    "Result": "mecanum.sim.loop", "Simulation": "mecanum.sim.loop", "simulate": "mecanum.sim.loop",
+    "Trajectory": "mecanum.paths.trajectory", "make_trajectory": "mecanum.paths.trajectory",
+    "__version__": "mecanum.version",
+}
 
-from mecanum.paths.bezier import Bezier
-from mecanum.errors import ConfigError, DivergenceError, PlantError, PoseError
-from mecanum.config import Config
-from mecanum.sim.build import load_config
-from mecanum.controllers import (ConstantGains, ErrorGains, FeedForward, NeuralController, ReferenceController, SpeedGains)
-from mecanum.paths.curves import Circle, Lemniscate
-from mecanum.model.geometry import integrate_twist, robot_frame_error, tracking_error, wrap_angle
-from mecanum.plants import KinematicPlant
-from mecanum.model.robot import Robot
-from mecanum.sim.loop import Result, Simulation, simulate
-from mecanum.paths.trajectory import Trajectory, make_trajectory
+__all__ = sorted(_PUBLIC)
 
 
-__all__ = ["Bezier", "Circle", "Config", "ConfigError", "ConstantGains", "DivergenceError", "ErrorGains",
-           "FeedForward", "KinematicPlant", "Lemniscate", "NeuralController", "PlantError", "PoseError",
-           "ReferenceController", "Result", "Robot", "Simulation", "SpeedGains", "Trajectory", "integrate_twist",
-           "load_config", "make_trajectory", "robot_frame_error", "simulate", "tracking_error", "wrap_angle",
-           "__version__"]
+def __getattr__(name: str):
+    module = _PUBLIC.get(name)
+    if module is None:
+        raise AttributeError(f"module 'mecanum' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # imported once: later look-ups are plain attributes
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_PUBLIC))

@@ -355,10 +355,11 @@ def save_animation(res, traj, path, robot=None, frames: int = 100, fps: int = 12
         for a in (trail, body, *wheels, stamp):
             ax.draw_artist(a)
         fig.canvas.blit(fig.bbox)
-        images.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+        images.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba()), "RGBA").convert("RGB"))  # (a copy)
     # one 64-colour palette for every frame, from the first and last frames side by side (all the
     # colours the animation uses); frames map to it without dithering (docs/decisions.md#gif-palette)
-    palette = Image.fromarray(np.concatenate([images[0], images[-1]], axis=1)).quantize(colors=64)
-    images = [Image.fromarray(a).quantize(palette=palette, dither=0) for a in images]  # 0: Dither.NONE
+    ends = np.concatenate([np.asarray(images[0]), np.asarray(images[-1])], axis=1)
+    palette = Image.fromarray(ends).quantize(colors=64)
+    images = [a.quantize(palette=palette, dither=0) for a in images]  # 0: Dither.NONE
     with atomic_writer(path, "wb") as fh:
         images[0].save(fh, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)

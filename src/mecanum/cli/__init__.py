@@ -10,6 +10,7 @@ DivergenceError from a gain that makes the network diverge, ...); 1 an internal 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import errno
 import importlib
 import os
@@ -28,13 +29,21 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"mecanum: error: {message}\n")
 
 
+class _Version(argparse.Action):
+    """``--version``: the version is looked up only when asked for (mecanum.version is lazy)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from mecanum.version import __version__
+
+        print(f"mecanum {__version__}")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The full argument parser with every available sub-command."""
-    from mecanum.version import __version__
-
     p = _Parser(prog="mecanum", description="Trajectory tracking control of four-mecanum-wheel mobile robots "
                                             "(Ly et al. 2023 and beyond).")
-    p.add_argument("--version", action="version", version=f"mecanum {__version__}")
+    p.add_argument("--version", action=_Version, nargs=0, help="show program's version number and exit")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMANDS:
         try:
@@ -49,6 +58,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     """Entry point of the console script; returns the exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    drawing = None
+    if argv[:1] == ["run"]:  # its figure process forks first, to import matplotlib while this one starts
+        from mecanum.cli.run import prefork
+
+        with warnings.catch_warnings():  # the figure process keeps the filter it forks with (below)
+            warnings.filterwarnings("error", _FP_WARNINGS, RuntimeWarning)
+            drawing = prefork(argv)
+    with drawing if drawing is not None else contextlib.nullcontext():  # unused: stopped on the way out
+        return _main(argv, drawing)
+
+
+def _main(argv, drawing) -> int:
     from mecanum.errors import ConfigError
     from mecanum.errors import DivergenceError
     from mecanum.errors import PlantError
@@ -59,6 +81,7 @@ def main(argv=None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
+    args.drawing = drawing
     restore = _terminate_as_interrupt()
     try:
         with warnings.catch_warnings():  # numpy's floating-point warnings never reach stderr: they are errors

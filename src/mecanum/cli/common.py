@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mecanum.sim.build import load_config
-
 __all__ = ["add_config_option", "add_out_option", "add_mcap_options", "write_mcap_option", "load", "out_dir", "warn",
            "check_workers"]
 
@@ -38,6 +36,8 @@ def check_workers(workers) -> None:
 
 def load(args):
     """The validated configuration named by ``--config`` (defaults without it)."""
+    from mecanum.sim.build import load_config
+
     return load_config(args.config)
 
 

@@ -66,11 +66,27 @@ def run(args) -> int:
 
     with contextlib.ExitStack() as stack:
         drawing = None
-        if not args.no_figures:  # forked now: it imports matplotlib while this process simulates
-            from mecanum.analysis.drawing import DrawingProcess
+        if not args.no_figures:  # forked at the start: it imports matplotlib while this process simulates
+            drawing = getattr(args, "drawing", None)
+            if drawing is None:
+                from mecanum.analysis.drawing import DrawingProcess
 
-            drawing = stack.enter_context(DrawingProcess())
+                drawing = DrawingProcess()
+            stack.enter_context(drawing)
         return _run(args, cfg, out, drawing)
+
+
+def prefork(argv):
+    """For a command line ``argv`` (``["run", ...]``) that will draw figures: a
+    :class:`~mecanum.analysis.drawing.DrawingProcess` forked now, before the command line is parsed
+    and the library imported, so that matplotlib's import (half a second) overlaps them; else None.
+    A head start only (docs/decisions.md#lazy-package): :func:`run` forks one itself when there is
+    none, and an unused one is stopped unstarted."""
+    if any(a == "-h" or a.startswith(("--h", "--no-f")) for a in argv[1:]):  # help, --no-figures (or a prefix)
+        return None
+    from mecanum.analysis.drawing import DrawingProcess
+
+    return DrawingProcess()
 
 
 def _run(args, cfg, out, drawing) -> int:
