@@ -57,6 +57,16 @@ def test_mixed_batch_is_the_exact_numpy_loop_bit_for_bit():
         np.testing.assert_allclose(fast.metrics[key][ok], ref.metrics[key][ok], rtol=TOL, atol=TOL, err_msg=key)
 
 
+def test_a_stop_in_either_place_of_a_pair_leaves_its_partner_exact():
+    """Rollouts run two at a time: a rollout that diverges or hits a bad pose first or second in its
+    pair, both of a pair stopping, and an odd last rollout alone, each exactly as the numpy loop."""
+    order = [5, 0, 1, 7, 6, 5, 2, 6, 7, 3, 4]  # (MIXED's 5, 6 diverge, 7 a bad pose)
+    cfgs, perts = [_cfg(**MIXED[i][0]) for i in order], [MIXED[i][1] for i in order]
+    fast = batch_from_configs(cfgs, perts, backend="numba").run()
+    _same(fast, batch_from_configs(cfgs, perts, exact_exp=True).run())
+    assert fast.status_names() == [("ok", "diverged", "pose_error")[(i >= 5) + (i == 7)] for i in order]
+
+
 @pytest.mark.parametrize("body", [
     {"controller": {"schedule": "constant", "a": [1.0, 2.0, 3.0]}},
     {"controller": {"schedule": "speed", "c_v": 2.0, "c_w": 0.5}},

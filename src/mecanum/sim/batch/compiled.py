@@ -15,269 +15,86 @@ numpy loop with ``exact_exp=True`` (the same bits).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
-_PI = math.pi
-_TWO_PI = 2.0 * math.pi
-_FOUR_PI = 4.0 * math.pi
-NSUMS = 23  # e_max(3) e_sq(3) e_sum(3) e_abs(3) pos_qmax pos_sq effort wmax du_max(3) dw_max cost cost_max guard
-# Columns of the (n, 7) reference table: x_d, y_d, phi_d, vx_d, vy_d, Omega_d, the schedules' speed.
-# Columns of the (B, 16) gains table: a (3), b (3), c_v, c_w, learning rate, weight and output bounds,
-# noise sigmas (2), the squared pose-jump allowance, and the model's lever arm and 1 / r.
-_OK, _DIVERGED, _POSE = 0, 1, 2  # kernel outcomes (run_block maps them to STATUS codes)
+from mecanum.sim.batch.kernel import DIVERGED, NNET, NO_NETS, NO_TRACK, NTRACK, OK, compiled_part, step
+
+NSUMS = NTRACK + NNET
 NOISE_PART = 256  # noisy rollouts run this many at a time (their draws: 26 kB per rollout of 1,072 steps)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _wrap(a):
-    """:func:`~mecanum.model.geometry.wrap_angle_scalar`, by the exact subtractions of
-    :func:`~mecanum.model.geometry.wrap_angle_like_scalar` for |y| < 4 pi (fmod otherwise)."""
-    y = a + _PI
-    if y > -_FOUR_PI and y < _FOUR_PI:  # (NaN fails both)
-        w = y
-        if w >= _TWO_PI:
-            w -= _TWO_PI
-        if w <= -_TWO_PI:
-            w += _TWO_PI
-        if w < 0.0:
-            w += _TWO_PI
-    else:
-        w = np.fmod(y, _TWO_PI)
-        if w < 0.0:
-            w += _TWO_PI
-    w -= _PI
-    if w <= -_PI:
-        w += _TWO_PI
-    return w
+@compiled_part
+def _roll(i, ins):
+    """Rollout i's part of the block's inputs (gains, weights, Z row, radii, info row) and its scratch
+    rows (the hidden activations; the weights before a step, for the fallback guard)."""
+    gains, P, zrows, radii, info, act, before = ins
+    return gains[i], P[i], zrows[i], radii[i], act[i], before[i], info[i]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _sig(z):
-    if z >= 0.0:
-        return 1.0 / (1.0 + math.exp(-z))
-    e = math.exp(z)
-    return e / (1.0 + e)
+@compiled_part
+def _start(i, Q):
+    """Rollout i's state before its first step: its initial pose, no previous measurement, sums 0."""
+    return (Q[i, 0], Q[i, 1], Q[i, 2], 0.0, 0.0), NO_TRACK, NO_NETS
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _law(sched, g, vxd, vyd, omd, speed, erx, ery, eph):
-    """The reference law (``law_rows``, its schedule ``sched``: 0 constant, 1 error, 2 speed) for
-    robot-frame errors; ``g`` the rollout's gains row (a, b, c_v, c_w). Returns (V_x, V_y, Omega)."""
-    if sched == 0:
-        k0, k1, k2 = g[0], g[1], g[2]
-    elif sched == 1:
-        k0, k1, k2 = g[0] + g[3] * abs(erx), g[1] + g[4] * abs(ery), g[2] + g[5] * abs(eph)
-    else:
-        extra = g[6] * abs(speed) + g[7] * abs(omd)
-        k0, k1, k2 = g[0] + extra, g[1] + extra, g[2] + extra
-    c, s = math.cos(eph), math.sin(eph)
-    if vyd == 0.0:
-        return vxd * c + k0 * erx, vxd * s + k1 * ery, omd + k2 * eph
-    return vxd * c - vyd * s + k0 * erx, vxd * s + vyd * c + k1 * ery, omd + k2 * eph
+@compiled_part
+def _end(i, o, k, st, outs):
+    """Rollout i's results: outcome ``o`` at step ``k`` (-1 when it finished), final pose, sums."""
+    acc, Q, outcome, step_of = outs
+    (x, y, phi, _, _), track, nets = st
+    outcome[i], step_of[i] = o, (-1 if o == OK else k)
+    Q[i, 0], Q[i, 1], Q[i, 2] = x, y, phi
+    for j in range(NTRACK):
+        acc[i, j] = track[j]
+    for j in range(NNET):
+        acc[i, NTRACK + j] = nets[j]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _forward(p, h, x0, x1, x2, act):
-    """The hidden activations (into ``act``) and the output u_n of the network ``p`` (``BatchNetwork``'s order)."""
-    for i in range(h):
-        act[i] = _sig(p[3 * i] * x0 + p[3 * i + 1] * x1 + p[3 * i + 2] * x2 + p[3 * h + i])
-    o = 4 * h
-    u0, u1, u2 = p[o] * act[0], p[o + h] * act[0], p[o + 2 * h] * act[0]
-    for i in range(1, h):
-        u0 += p[o + i] * act[i]
-        u1 += p[o + h + i] * act[i]
-        u2 += p[o + 2 * h + i] * act[i]
-    return u0 + p[7 * h], u1 + p[7 * h + 1], u2 + p[7 * h + 2]
+@compiled_part
+def _alone(i, k, st, run, roll, outs):
+    """Rollout i from step k (its state then: ``st``) to its end or stop."""
+    o = OK
+    while k < run[0].shape[0]:
+        o, st = step(k, st, run, roll)
+        if o != OK:
+            break
+        k += 1
+    _end(i, o, k, st, outs)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _train(p, h, al, x0, x1, x2, r0, r1, r2, act):
-    """One step of eq. 9 (``BatchNetwork.train_step``) toward (r0, r1, r2): (u_n before it, its cost)."""
-    u0, u1, u2 = _forward(p, h, x0, x1, x2, act)
-    s0, s1, s2 = u0 - r0, u1 - r1, u2 - r2
-    cost = 0.5 * (s0 * s0 + s1 * s1 + s2 * s2)
-    o = 4 * h
-    for i in range(h):
-        kk = al * (act[i] * (1.0 - act[i]) * (p[o + i] * s0 + p[o + h + i] * s1 + p[o + 2 * h + i] * s2))
-        p[3 * i] -= kk * x0
-        p[3 * i + 1] -= kk * x1
-        p[3 * i + 2] -= kk * x2
-        p[3 * h + i] -= kk
-    g0, g1, g2 = al * s0, al * s1, al * s2
-    for i in range(h):
-        p[o + i] -= g0 * act[i]
-        p[o + h + i] -= g1 * act[i]
-        p[o + 2 * h + i] -= g2 * act[i]
-    p[7 * h] -= g0
-    p[7 * h + 1] -= g1
-    p[7 * h + 2] -= g2
-    return u0, u1, u2, cost
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _weights_ok(p, wb):
-    """Every weight finite and within +-wb (``BatchNetwork.check``'s max <= wb and min >= -wb)."""
-    m = 0.0
-    nan = False
-    for j in range(p.size):
-        v = p[j]
-        m = max(m, abs(v))  # (max may drop a NaN: counted apart)
-        nan |= v != v
-    return m <= wb and not nan
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _wheels(vx, vy, om, inv_r, lever, wmax):
-    """``Robot.wheel_speeds_rows``: IK, then saturation when ``wmax`` is finite: (FL, FR, RL, RR, peak)."""
-    lo = lever * om
-    vmv, vpv = vx - vy, vx + vy
-    w0, w1, w2, w3 = (vmv - lo) * inv_r, (vpv + lo) * inv_r, (vpv - lo) * inv_r, (vmv + lo) * inv_r
-    peak = max(max(abs(w0), abs(w1)), max(abs(w2), abs(w3)))
-    if peak > wmax:
-        k = wmax / peak
-        w0, w1, w2, w3 = w0 * k, w1 * k, w2 * k, w3 * k
-        peak = max(max(abs(w0), abs(w1)), max(abs(w2), abs(w3)))
-    return w0, w1, w2, w3, peak
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _plant(x, y, phi, w0, w1, w2, w3, rad, lever, dt, exact, c, s):
-    """``kinematic_step_rows``: true radii ``rad`` -> body twist -> the SE(2) step; the new pose."""
-    s0, s1, s2, s3 = w0 * rad[0], w1 * rad[1], w2 * rad[2], w3 * rad[3]
-    vx = 0.25 * (s0 + s1 + s2 + s3)
-    vy = 0.25 * (-s0 + s1 + s2 - s3)
-    om = 0.25 * (-s0 + s1 - s2 + s3) / lever
-    if exact:
-        th = om * dt
-        if abs(th) < 1e-6:
-            th2 = th * th
-            a, b = 1.0 - th2 / 6.0, th / 2.0 - th2 * th / 24.0
+@compiled_part
+def _pair(a, b, run, ins, outs):
+    """Rollouts a and b step by step side by side (two independent dependency chains for the
+    out-of-order core to overlap); when one stops, the other goes on alone."""
+    ra, rb = _roll(a, ins), _roll(b, ins)
+    sa, sb = _start(a, outs[1]), _start(b, outs[1])
+    oa = ob = OK
+    k = 0
+    while k < run[0].shape[0]:
+        oa, sa = step(k, sa, run, ra)
+        ob, sb = step(k, sb, run, rb)
+        if oa != OK or ob != OK:
+            break
+        k += 1
+    for i, o, st, roll in ((a, oa, sa, ra), (b, ob, sb, rb)):
+        if o == OK:
+            _alone(i, k + 1, st, run, roll, outs)
         else:
-            a, b = math.sin(th) / th, (1.0 - math.cos(th)) / th
-        dxr, dyr = (a * vx - b * vy) * dt, (b * vx + a * vy) * dt
-    else:
-        dxr, dyr = vx * dt, vy * dt
-    return x + c * dxr - s * dyr, y + s * dxr + c * dyr, _wrap(phi + om * dt)
+            _end(i, o, k, st, outs)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _accumulate(acc, ex, ey, eph, w0, w1, w2, w3, peak):
-    """``Sums.add``: step k's true errors and wheel speeds into the rollout's sums ``acc``."""
-    a0, a1, a2 = abs(ex), abs(ey), abs(eph)
-    acc[0], acc[1], acc[2] = max(acc[0], a0), max(acc[1], a1), max(acc[2], a2)
-    q0, q1 = ex * ex, ey * ey
-    acc[3] += q0
-    acc[4] += q1
-    acc[5] += eph * eph
-    acc[6] += ex
-    acc[7] += ey
-    acc[8] += eph
-    acc[9] += a0
-    acc[10] += a1
-    acc[11] += a2
-    pq = q0 + q1
-    acc[12] = max(acc[12], pq)
-    acc[13] += pq
-    acc[14] += abs(w0) + abs(w1) + abs(w2) + abs(w3)
-    acc[15] = max(acc[15], peak)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _jumped(mx, my, px, py, k, jump2):
-    """``BatchMeasurement.check`` for one rollout: non-finite, or jumped from the previous measurement."""
-    if not (np.isfinite(mx) and np.isfinite(my)):
-        return True
-    if k > 0:
-        ddx, ddy = mx - px, my - py
-        return ddx * ddx + ddy * ddy > jump2
-    return False
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _guard(p, before, h, g, x0, x1, x2, r0, r1, r2, flags, act, acc, info):
-    """The neural controller's step (``NeuralRows.command``) after the law: train toward the law's
-    correction r, guard, sums; returns (u_n, stopped) (stopped: the guard stops the rollout, ``info[0]``
-    = whether its output was the reason)."""
-    learn_first, fallback = flags[1], flags[2]
-    wb, ob = g[9], g[10]
-    if fallback:
-        before[:] = p
-    u0, u1, u2, cost = _train(p, h, g[8], x0, x1, x2, r0, r1, r2, act)
-    if learn_first:
-        u0, u1, u2 = _forward(p, h, x0, x1, x2, act)
-    out_ok = abs(u0) <= ob and abs(u1) <= ob and abs(u2) <= ob
-    if not (out_ok and _weights_ok(p, wb)):
-        if not fallback:
-            info[0] = 0.0 if out_ok else 1.0
-            return u0, u1, u2, True
-        p[:] = before
-        u0, u1, u2 = r0, r1, r2
-        acc[22] += 1.0
-    d0, d1, d2 = abs(r0 - u0), abs(r1 - u1), abs(r2 - u2)  # |u_r - u_n|
-    acc[16], acc[17], acc[18] = max(acc[16], d0), max(acc[17], d1), max(acc[18], d2)
-    acc[19] = max(acc[19], (d0 + d1 + g[14] * d2) * g[15])  # (lever, 1 / r of the model)
-    acc[20] = cost
-    acc[21] = max(acc[21], cost)
-    return u0, u1, u2, False
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _rollout(refs, dt, ctl, g, p, consts, Z, zrow, rad, flags, acc, q, info):
-    """Every step of one rollout (pose ``q`` in place); returns (outcome, step) (``_OK``, -1 when it finished)."""
-    sched, exact, world_input, h = flags[3], flags[4], flags[0], flags[5]
-    inv_r, lever, wmax = consts[0], consts[1], consts[2]  # the model's 1/r, lever arm, wheel-speed limit
-    sxy, sphi, jump2 = g[11], g[12], g[13]
-    before, act = np.empty(p.size), np.empty(max(h, 1))
-    x, y, phi = q[0], q[1], q[2]
-    px = py = 0.0
-    for k in range(refs.shape[0]):
-        ref = refs[k]
-        ex, ey, eph = ref[0] - x, ref[1] - y, _wrap(ref[2] - phi)
-        c, s = math.cos(phi), math.sin(phi)
-        mx, my, mph, mex, mey, meph, mc, ms = x, y, phi, ex, ey, eph, c, s
-        if zrow >= 0:
-            z = Z[zrow, k]
-            mx, my, mph = x + sxy * z[0], y + sxy * z[1], _wrap(phi + sphi * z[2])
-        if _jumped(mx, my, px, py, k, jump2) or not np.isfinite(mph):
-            info[0], info[1], info[2], info[3], info[4] = mx, my, mph, px, py
-            q[0], q[1], q[2] = x, y, phi
-            return _POSE, k
-        px, py = mx, my
-        if zrow >= 0:
-            mex, mey, meph = ref[0] - mx, ref[1] - my, _wrap(ref[2] - mph)
-            mc, ms = math.cos(mph), math.sin(mph)
-        vx, vy, om = ref[3], ref[4], ref[5]
-        if ctl > 0:
-            erx, ery = mc * mex + ms * mey, -ms * mex + mc * mey
-            vx, vy, om = _law(sched, g, ref[3], ref[4], ref[5], ref[6], erx, ery, meph)
-            if ctl == 2:
-                r0, r1, r2 = ref[3] - vx, ref[4] - vy, ref[5] - om
-                if world_input:
-                    u0, u1, u2, stop = _guard(p, before, h, g, mex, mey, meph, r0, r1, r2, flags, act, acc, info)
-                else:
-                    u0, u1, u2, stop = _guard(p, before, h, g, erx, ery, meph, r0, r1, r2, flags, act, acc, info)
-                if stop:
-                    q[0], q[1], q[2] = x, y, phi
-                    return _DIVERGED, k
-                vx, vy, om = ref[3] - u0, ref[4] - u1, ref[5] - u2
-        w0, w1, w2, w3, peak = _wheels(vx, vy, om, inv_r, lever, wmax)
-        _accumulate(acc, ex, ey, eph, w0, w1, w2, w3, peak)
-        x, y, phi = _plant(x, y, phi, w0, w1, w2, w3, rad, lever, dt, exact, c, s)
-    q[0], q[1], q[2] = x, y, phi
-    return _OK, -1
-
-
-@njit(cache=True, error_model="numpy")
-def run_rollouts(refs, dt, ctl, gains, P, consts, Z, zrows, radii, flags, acc, Q, outcome, step, info):
-    """Every rollout of a block, one after the other (see the module doc); results into the
-    (B, ...) output arrays ``acc`` (metric sums), ``Q`` (poses: start in, final out), ``outcome``,
-    ``step`` and ``info`` (what a failure's message needs)."""
-    for i in range(Q.shape[0]):
-        outcome[i], step[i] = _rollout(refs, dt, ctl, gains[i], P[i], consts, Z, zrows[i], radii[i], flags, acc[i],
-                                       Q[i], info[i])
+@njit(cache=True, error_model="numpy", _nrt=False)
+def run_rollouts(refs, dt, ctl, gains, P, consts, Z, zrows, radii, flags, acc, Q, outcome, step, info, act, before):
+    """Every rollout of a block, two at a time (see the module doc); results into the (B, ...)
+    output arrays ``acc`` (metric sums), ``Q`` (poses: start in, final out), ``outcome``, ``step``
+    and ``info`` (what a failure's message needs); ``act``, ``before``: scratch rows."""
+    run, ins, outs = (refs, dt, ctl, consts, Z, flags), (gains, P, zrows, radii, info, act, before), (acc, Q, outcome, step)
+    B = Q.shape[0]
+    for a in range(0, B - 1, 2):
+        _pair(a, a + 1, run, ins, outs)
+    if B % 2:
+        _alone(B - 1, 0, _start(B - 1, Q), run, _roll(B - 1, ins), outs)
 
 
 def run_block(sim):
@@ -308,17 +125,18 @@ def run_block(sim):
     outcome, step = np.zeros(B, dtype=np.int64), np.full(B, -1, dtype=np.int64)
     P = np.array(sim.params, dtype=float, order="C") if ctl == 2 else np.zeros((B, 1))
     radii = np.array(sim.wheel_radii, dtype=float, order="C")  # (every array C-ordered: one compiled signature)
+    act, before = np.empty((B, max(sim.hidden, 1))), np.empty_like(P)  # (the kernel allocates nothing)
     part = B if sim.noise is None else NOISE_PART  # noisy rollouts: their draws held for NOISE_PART at a time
     for lo in range(0, B, part):
         hi = min(lo + part, B)
         zrows, Z = _noise(sim, lo, hi, refs.shape[0])
         run_rollouts(refs, traj.dt, ctl, gains[lo:hi], P[lo:hi], consts, Z, zrows, radii[lo:hi], flags, acc[lo:hi],
-                     Q[lo:hi], outcome[lo:hi], step[lo:hi], info[lo:hi])
+                     Q[lo:hi], outcome[lo:hi], step[lo:hi], info[lo:hi], act[lo:hi], before[lo:hi])
     status = np.zeros(B, dtype=np.int64)
     messages: list = [None] * B
     for i in np.flatnonzero(outcome).tolist():
         k = int(step[i])
-        if outcome[i] == _DIVERGED:
+        if outcome[i] == DIVERGED:
             status[i] = DIVERGED
             messages[i] = divergence_message(k, k * traj.dt, bool(info[i, 0]), sim.output_bound[i],
                                              sim.weight_bound[i])
