@@ -1,7 +1,9 @@
 """The batch loop compiled with numba (extra ``fast``): ``BatchSimulation(..., backend="numba")``.
 
-One compiled call runs every step of every rollout of a block, rollout after rollout (each
-rollout's state stays in registers; no per-step Python or numpy call). Each rollout does the
+One compiled call runs every step of every rollout of a block, two rollouts side by side (each
+rollout's state held as values, :func:`mecanum.sim.batch.kernel.step`; no per-step Python or numpy
+call, no allocation, no reference counting), so the out-of-order core overlaps two independent
+step-to-step chains; a rollout that stops leaves its partner to go on alone. Each rollout does the
 single loop's arithmetic in its order, element for element :mod:`mecanum.sim.batch.loop`'s
 operations, with libm's ``exp``/``sin``/``cos`` (the single loop's ``math``): so its numbers
 are those of the numpy loop with ``exact_exp=True``, bit for bit (tested), and agree with the
