@@ -16,7 +16,8 @@ from mecanum.model.network import BatchNetwork, FastNetwork, NumpyNetwork, Param
 from mecanum.model.robot import Robot
 from mecanum.plants.kinematic import KinematicPlant, kinematic_step_rows
 from mecanum.sim.build import build_trajectory
-from mecanum.sim.loop import BatchMeasurement, PoseError, Simulation, failure_status, STATUS, step_motion
+from mecanum.sim.loop import (BASE_COLUMNS, BatchMeasurement, PoseError, Simulation, STATUS, failure_status,
+                              step_motion)
 
 B = 64
 
@@ -201,7 +202,7 @@ def test_batch_measurement_matches_simulation_measure(rng):
         for i, sim in enumerate(sims):
             sim.pose, sim.k = tuple(pose[:, i].tolist()), k
             try:
-                m = sim._measure()
+                m = sim.step()[0][BASE_COLUMNS.index("x_meas"):BASE_COLUMNS.index("phi_meas") + 1]
                 assert i not in msgs and tuple(v[i] for v in mp) == m
             except PoseError as exc:
                 assert msgs[i] == str(exc) and bad[i]

@@ -8,6 +8,7 @@ first-order actuator lag, and sudden displacements ("pushes") at given times.
 from __future__ import annotations
 
 import math
+from math import cos, fmod, sin
 
 import numpy as np
 
@@ -15,6 +16,9 @@ from mecanum.model.geometry import integrate_twist_rows, integrate_twist_scalar
 from mecanum.model.robot import Robot
 
 __all__ = ["KinematicPlant", "kinematic_step_rows"]
+
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi  # (as mecanum.model.geometry)
 
 
 class KinematicPlant:
@@ -114,27 +118,41 @@ class KinematicPlant:
     def _lagged(self, x, y, phi, wheels, dt):
         """The lagged wheels over one step in ``substeps`` pose sub-steps (exact first-order wheel
         response, mid-point wheel speeds per sub-step); updates the wheel state, returns the pose.
-        The arithmetic of :meth:`_twist` written out on locals: no tuples built per sub-step."""
+        The arithmetic of :meth:`_twist` and of ``integrate_twist_scalar`` written out on locals: no
+        tuples built, no call per sub-step (the same operations in the same order: the same numbers)."""
         exact = self.exact
         h = dt / self.substeps
-        a = math.exp(-h / self.lag_tau)
+        decay = math.exp(-h / self.lag_tau)
         r0, r1, r2, r3 = self.radii
         lev = self.robot.lever
         c0, c1, c2, c3 = wheels
         w0, w1, w2, w3 = self._w
-        th = self._theta
+        t0, t1, t2, t3 = self._theta
         for _ in range(self.substeps):
-            n0, n1, n2, n3 = c0 + (w0 - c0) * a, c1 + (w1 - c1) * a, c2 + (w2 - c2) * a, c3 + (w3 - c3) * a
+            n0, n1, n2, n3 = (c0 + (w0 - c0) * decay, c1 + (w1 - c1) * decay, c2 + (w2 - c2) * decay,
+                              c3 + (w3 - c3) * decay)
             m0, m1, m2, m3 = 0.5 * (w0 + n0), 0.5 * (w1 + n1), 0.5 * (w2 + n2), 0.5 * (w3 + n3)
-            th[0] += m0 * h
-            th[1] += m1 * h
-            th[2] += m2 * h
-            th[3] += m3 * h
+            t0, t1, t2, t3 = t0 + m0 * h, t1 + m1 * h, t2 + m2 * h, t3 + m3 * h
             s0, s1, s2, s3 = m0 * r0, m1 * r1, m2 * r2, m3 * r3
-            x, y, phi = integrate_twist_scalar(x, y, phi, 0.25 * (s0 + s1 + s2 + s3), 0.25 * (-s0 + s1 + s2 - s3),
-                                               0.25 * (-s0 + s1 - s2 + s3) / lev, h, exact)
+            vx, vy, om = 0.25 * (s0 + s1 + s2 + s3), 0.25 * (-s0 + s1 + s2 - s3), 0.25 * (-s0 + s1 - s2 + s3) / lev
+            if exact:  # integrate_twist_scalar(x, y, phi, vx, vy, om, h, exact), written out
+                g = om * h
+                if -1e-6 < g < 1e-6:
+                    a, b = 1.0 - g * g / 6.0, g / 2.0 - g * g * g / 24.0
+                else:
+                    a, b = sin(g) / g, (1.0 - cos(g)) / g
+                dxr, dyr = (a * vx - b * vy) * h, (b * vx + a * vy) * h
+            else:
+                dxr, dyr = vx * h, vy * h
+            c, s = cos(phi), sin(phi)
+            p = fmod(phi + om * h + _PI, _TWO_PI)
+            if p < 0.0:
+                p += _TWO_PI
+            p -= _PI
+            x, y, phi = x + c * dxr - s * dyr, y + s * dxr + c * dyr, (p + _TWO_PI if p <= -_PI else p)
             w0, w1, w2, w3 = n0, n1, n2, n3
         self._w = (w0, w1, w2, w3)
+        self._theta = [t0, t1, t2, t3]
         return x, y, phi
 
     def log_values(self):

@@ -22,17 +22,17 @@ from __future__ import annotations
 
 import csv
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from mecanum.errors import ConfigError, DivergenceError, PlantError, PoseError, RunCancelled
 from mecanum.fields import spec
-from mecanum.model.geometry import wrap_angle_like_scalar, wrap_angle_scalar
+from mecanum.model.geometry import wrap_angle_like_scalar
 from mecanum.plants import FIELD_DOC, PLANTS
 from mecanum.sensors import FIELD_DOC as SENSOR_DOC
 from mecanum.sensors import SENSORS
+from mecanum.sim.stepper import advance, pose_error_message, pose_problem
 
 __all__ = ["Simulation", "Result", "simulate", "BASE_COLUMNS", "CANCEL_EVERY", "PoseError", "STATUS",
            "failure_status", "pose_problem", "pose_error_message", "BatchMeasurement", "check_sensor_plant"]
@@ -153,28 +153,6 @@ def step_motion(trajectory) -> float:
     return 2.0 * top * float(trajectory.dt) if math.isfinite(top) else 0.0
 
 
-def pose_problem(x: float, y: float, phi: float, good, max_jump2: float, motion: float = 0.0) -> str | None:
-    """What is wrong with a measured pose, or None: non-finite, or farther than sqrt(max_jump2) (m)
-    from the previous good measured position ``good`` (x, y) (None at the first step);
-    ``motion`` is the part of that allowance that is the step's expected motion (:func:`step_motion`)."""
-    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(phi)):
-        return "is not finite"
-    if good is not None and ((x - good[0]) * (x - good[0]) + (y - good[1])
-                             * (y - good[1])) > max_jump2:  # products: inf, never OverflowError
-        lim = math.sqrt(max_jump2)
-        return (f"jumped {math.hypot(x - good[0], y - good[1]):.3g} m from the previous measurement, more than "
-                f"a step allows ({motion:.3g} m of motion at twice the trajectory's top speed plus "
-                f"simulation.max_pose_jump = {lim - motion:.6g} m; raise simulation.max_pose_jump if the robot "
-                "really moves that far)")
-    return None
-
-
-def pose_error_message(k: int, x: float, y: float, phi: float, problem: str) -> str:
-    """The message of the PoseError of step k (both loops)."""
-    return (f"step {k}: measured pose ({x:.6g}, {y:.6g}, {phi:.6g}) {problem}; no command sent "
-            "(set simulation.on_bad_pose = \"hold\" to stop the wheels and go on)")
-
-
 def check_sensor_plant(sensor, plant) -> None:
     """A ConfigError naming ``simulation.sensor`` when the sensor reads wheel encoders the plant lacks."""
     if sensor is not None and getattr(sensor, "uses_wheels", False) and not hasattr(plant, "wheel_angles"):
@@ -284,60 +262,10 @@ class Simulation:
         """True once all N control steps are taken."""
         return self.k >= len(self._refs) - 1
 
-    def _measure(self):
-        """The measured pose, or None when it is non-finite or absurd (and on_bad_pose is hold).
-
-        Either way the measurement is kept in ``self.measured`` (for the log).
-        """
-        x, y, phi = self.pose
-        if self.sensor is not None:
-            angles = self.plant.wheel_angles() if self.sensor.uses_wheels else None
-            x, y, phi = self.sensor.measure(self.pose, angles, self.trajectory.dt)
-        if self.noise is not None:
-            sxy, sphi = self.noise
-            n = self.rng.standard_normal(3)
-            x, y, phi = x + sxy * n[0], y + sxy * n[1], wrap_angle_scalar(phi + sphi * n[2])
-        self.measured = m = (x, y, phi)
-        problem = pose_problem(x, y, phi, self._good, self.max_jump2, self.motion)
-        if problem is None:
-            self._good = (x, y)
-            return m
-        if not self.hold_on_bad_pose:
-            raise PoseError(pose_error_message(self.k, x, y, phi, problem), step=self.k, t=self.k * self.trajectory.dt)
-        return None
-
     def step(self):
-        """One control step; returns (log row as a tuple, new true pose)."""
-        k = self.k
-        dt = self.trajectory.dt
-        t = k * dt
-        ref = self._refs[k]
-        meas = self._measure()
-        if meas is None:  # hold: nothing computed from a bad pose reaches the wheels
-            vx = vy = om = 0.0
-            w = (0.0, 0.0, 0.0, 0.0)
-            fault = 1.0
-            ctl_vals = self.controller.log_values() or (0.0,) * len(self.controller.log_columns)
-        else:
-            if self.time_controller:
-                t0 = time.perf_counter_ns()
-                vx, vy, om = self.controller.command(k, t, meas, ref)
-                self._ns.append(time.perf_counter_ns() - t0)
-            else:
-                vx, vy, om = self.controller.command(k, t, meas, ref)
-            w = self.robot.wheel_speeds_scalar(vx, vy, om)
-            fault = 0.0
-            ctl_vals = self.controller.log_values()
-        x, y, phi = self.pose
-        ex, ey = ref[0] - x, ref[1] - y
-        eph = wrap_angle_scalar(ref[2] - phi)
-        c, s = math.cos(phi), math.sin(phi)
-        row = (t, x, y, phi, ref[0], ref[1], ref[2], self._speeds[k], ref[5], ref[3], ref[4], ex, ey, eph,
-               c * ex + s * ey, -s * ex + c * ey, eph, vx, vy, om, *w, fault, *self.measured, *ctl_vals,
-               *self.plant.log_values())
-        self.pose = self.plant.step(w, dt)
-        self.k = k + 1
-        return row, self.pose
+        """One control step; returns (log row as a tuple, new true pose). (The step's code is
+        :func:`mecanum.sim.stepper.advance`, which :meth:`run` also uses for blocks of steps.)"""
+        return advance(self, 1)[0], self.pose
 
     def run(self, seed: int = 0, cancel=None) -> Result:
         """Reset with ``seed`` and run every control step; return the :class:`Result`.
@@ -360,13 +288,9 @@ class Simulation:
         loop = plan(self) if self.fused else None
         if loop is None:
             rows = []
-            append = rows.append
-            step = self.step
             for k0 in range(0, n, CANCEL_EVERY):  # the steps in blocks: one look at ``cancel`` per block
                 look(k0)
-                for _ in range(min(CANCEL_EVERY, n - k0)):
-                    row, _pose = step()
-                    append(row)
+                rows += advance(self, min(CANCEL_EVERY, n - k0))
             data = stack_rows(rows)
         else:
             data = loop.assemble(cols, *loop.run(self.step, look, CANCEL_EVERY))

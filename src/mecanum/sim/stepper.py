@@ -1,0 +1,151 @@
+"""The general control step of :class:`~mecanum.sim.loop.Simulation`, for one step or many in one loop.
+
+:func:`advance` is what ``Simulation.step`` does (docs in :mod:`mecanum.sim.loop`: measure and check the
+pose, the controller's command, timed when asked, the saturated inverse kinematics, the log row, the
+plant's step), written once as a loop over steps on local variables: attribute look-ups, the pose
+check's call and the robot's IK call are done once per call of :func:`advance` instead of once per step
+(docs/decisions.md#general-step-loop). ``Simulation.step`` is ``advance(sim, 1)``; ``Simulation.run``
+(where the fused loop does not apply, e.g. the bench, which times every command) advances a block of
+:data:`~mecanum.sim.loop.CANCEL_EVERY` steps per call. The operations and their order are the step's,
+so the numbers are the same bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from math import cos, fmod, sin
+
+from mecanum.errors import PoseError
+from mecanum.model.geometry import wrap_angle_scalar
+from mecanum.model.robot import Robot, saturate_wheels
+from mecanum.plants.kinematic import KinematicPlant
+from mecanum.sensors.truth import TruthSensor
+
+__all__ = ["advance", "pose_problem", "pose_error_message"]
+
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi  # (as mecanum.model.geometry's wrap_angle_scalar)
+
+
+def pose_problem(x: float, y: float, phi: float, good, max_jump2: float, motion: float = 0.0) -> str | None:
+    """What is wrong with a measured pose, or None: non-finite, or farther than sqrt(max_jump2) (m)
+    from the previous good measured position ``good`` (x, y) (None at the first step);
+    ``motion`` is the part of that allowance that is the step's expected motion (:func:`mecanum.sim.loop.step_motion`)."""
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(phi)):
+        return "is not finite"
+    if good is not None and ((x - good[0]) * (x - good[0]) + (y - good[1])
+                             * (y - good[1])) > max_jump2:  # products: inf, never OverflowError
+        lim = math.sqrt(max_jump2)
+        return (f"jumped {math.hypot(x - good[0], y - good[1]):.3g} m from the previous measurement, more than "
+                f"a step allows ({motion:.3g} m of motion at twice the trajectory's top speed plus "
+                f"simulation.max_pose_jump = {lim - motion:.6g} m; raise simulation.max_pose_jump if the robot "
+                "really moves that far)")
+    return None
+
+
+def pose_error_message(k: int, x: float, y: float, phi: float, problem: str) -> str:
+    """The message of the PoseError of step k (both loops)."""
+    return (f"step {k}: measured pose ({x:.6g}, {y:.6g}, {phi:.6g}) {problem}; no command sent "
+            "(set simulation.on_bad_pose = \"hold\" to stop the wheels and go on)")
+
+
+def _wheels(robot):
+    """(``robot.wheel_speeds_scalar``, None, None, None), or (None, lever, 1 / wheel radius, max wheel speed)
+    when it is the model :class:`Robot`'s: then the loop does its operations on these constants."""
+    if type(robot) is not Robot:
+        return robot.wheel_speeds_scalar, None, None, None
+    return None, robot.lever, 1.0 / robot.wheel_radius, robot.max_wheel_speed
+
+
+def _predraw(sim, n: int):
+    """(the standard normals of the next ``n`` steps' noise as lists of 3 floats, the generator's state
+    before, the first step), or (None, None, first) when each step draws its own. Drawn in one call when
+    nothing but the noise draws from the run's generator during the steps (the kinematic plant does not):
+    the same numbers as one ``standard_normal(3)`` per step, as Python floats."""
+    if sim.noise is None or n < 2 or type(sim.plant) is not KinematicPlant:
+        return None, None, sim.k
+    state = sim.rng.bit_generator.state
+    return sim.rng.standard_normal((n, 3)).tolist(), state, sim.k
+
+
+def advance(sim, n: int) -> list:
+    """Take the next ``n`` control steps of ``sim`` (a Simulation, reset); return their log rows (tuples).
+
+    The simulation's state (step, true pose, last measured pose, last good position) is written back
+    when it returns or raises (PoseError, DivergenceError, PlantError, ...), as after the steps done.
+    """
+    ctl, plant, robot, rng = sim.controller, sim.plant, sim.robot, sim.rng
+    sensor = None if type(sim.sensor) is TruthSensor else sim.sensor  # (its measure returns the true pose)
+    refs, speeds, dt = sim._refs, sim._speeds, sim.trajectory.dt
+    command, ctl_log, plant_log, plant_step = ctl.command, ctl.log_values, plant.log_values, plant.step
+    noise, hold, j2, motion = sim.noise, sim.hold_on_bad_pose, sim.max_jump2, sim.motion
+    sxy, sphi = noise if noise is not None else (0.0, 0.0)
+    timed, ns, stamp = sim.time_controller, sim._ns.append, time.perf_counter_ns
+    ik, lever, inv_r, wmax = _wheels(robot)
+    nxt = k = sim.k
+    pose, good, measured = sim.pose, sim._good, sim.measured
+    draws, state, first = _predraw(sim, n)
+    rows = []
+    append = rows.append
+    try:
+        for k in range(nxt, nxt + n):
+            t = k * dt
+            ref = refs[k]
+            x, y, phi = pose  # 1. the measured pose (the sensor's, plus the noise)
+            if sensor is not None:
+                angles = plant.wheel_angles() if sensor.uses_wheels else None
+                x, y, phi = sensor.measure(pose, angles, dt)
+            if noise is not None:
+                z = draws[k - first] if draws is not None else rng.standard_normal(3)
+                x, y, phi = x + sxy * z[0], y + sxy * z[1], wrap_angle_scalar(phi + sphi * z[2])
+            measured = (x, y, phi)
+            if good is not None and (x - good[0]) * (x - good[0]) + (y - good[1]) * (y - good[1]) <= j2 \
+                    and phi - phi == 0.0:  # (finite and not jumped: pose_problem's tests, without the call)
+                problem = None
+            else:
+                problem = pose_problem(x, y, phi, good, j2, motion)
+            if problem is None:
+                good = (x, y)
+                if timed:  # 2. the command
+                    t0 = stamp()
+                    vx, vy, om = command(k, t, measured, ref)
+                    ns(stamp() - t0)
+                else:
+                    vx, vy, om = command(k, t, measured, ref)
+                if ik is None:  # 3. Robot.wheel_speeds_scalar
+                    lo = lever * om
+                    fl, fr = (vx - vy - lo) * inv_r, (vx + vy + lo) * inv_r
+                    rl, rr = (vx + vy - lo) * inv_r, (vx - vy + lo) * inv_r
+                    w = (fl, fr, rl, rr) if wmax is None else saturate_wheels(fl, fr, rl, rr, wmax)
+                else:
+                    w = ik(vx, vy, om)
+                fault = 0.0
+                ctl_vals = ctl_log()
+            elif not hold:
+                raise PoseError(pose_error_message(k, x, y, phi, problem), step=k, t=k * dt)
+            else:  # hold: nothing computed from a bad pose reaches the wheels
+                vx = vy = om = 0.0
+                w = (0.0, 0.0, 0.0, 0.0)
+                fault = 1.0
+                ctl_vals = ctl_log() or (0.0,) * len(ctl.log_columns)
+            x, y, phi = pose  # 4. the log row of the true pose before acting
+            ex, ey = ref[0] - x, ref[1] - y
+            eph = fmod(ref[2] - phi + _PI, _TWO_PI)  # wrap_angle_scalar
+            if eph < 0.0:
+                eph += _TWO_PI
+            eph -= _PI
+            if eph <= -_PI:
+                eph += _TWO_PI
+            c, s = cos(phi), sin(phi)
+            append((t, x, y, phi, ref[0], ref[1], ref[2], speeds[k], ref[5], ref[3], ref[4], ex, ey, eph,
+                    c * ex + s * ey, -s * ex + c * ey, eph, vx, vy, om, *w, fault, *measured, *ctl_vals,
+                    *plant_log()))
+            pose = plant_step(w, dt)  # 5. the plant
+            nxt = k + 1
+    finally:
+        sim.k, sim.pose, sim._good, sim.measured = nxt, pose, good, measured
+        if draws is not None and nxt < first + n:  # stopped early: the generator as if drawn step by step
+            rng.bit_generator.state = state
+            rng.standard_normal((nxt - first, 3))
+    return rows
