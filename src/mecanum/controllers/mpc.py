@@ -179,6 +179,11 @@ class MPCController:
                 idx.append(_csc_position(A, 3 * j, c0 + 2))
         self._ax_idx = np.asarray(idx, dtype=np.int64)
         self._wheel_mask = np.concatenate([np.zeros(3 * H), np.ones(4 * H)])
+        # the previous plan shifted by one stage, as indices (one gather per step instead of a concatenation):
+        # states e_2..e_H, e_H again; inputs u_1..u_(H-1), u_(H-1) again; the duals alike (4 wheels a stage)
+        x, y = np.arange(n), np.arange(7 * H)
+        self._shift_x = np.concatenate([x[3:3 * H], x[3 * H - 3:3 * H], x[3 * H + 3:], x[-3:]])
+        self._shift_y = np.concatenate([y[3:3 * H], y[3 * H - 3:3 * H], y[3 * H + 4:], y[-4:]])
         self.prob = self.osqp.OSQP()
         self.prob.setup(P, np.zeros(n), A, -np.ones(7 * H), np.ones(7 * H), **self._settings())
         # OSQP's Python wrapper spends ~30 us per step building result namespaces and
@@ -252,8 +257,7 @@ class MPCController:
             prob.update(l=lo, u=hi)
         if self._x is not None:  # the previous plan shifted by one stage
             x, y = self._x, self._y
-            xs = np.concatenate([x[3:3 * H], x[3 * H - 3:3 * H], x[3 * H + 3:], x[-3:]])
-            ys = np.concatenate([y[3:3 * H], y[3 * H - 3:3 * H], y[3 * H + 4:], y[-4:]])
+            xs, ys = x[self._shift_x], y[self._shift_y]
             if self.warm:
                 prob.warm_start(xs, ys)
         if raw is not None:

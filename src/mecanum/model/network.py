@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-__all__ = ["FastNetwork", "step3", "NumpyNetwork", "BatchNetwork", "ParamLayout", "param_names", "initial_params", "sigmoid"]
+__all__ = ["FastNetwork", "step3", "forward3", "NumpyNetwork", "BatchNetwork", "ParamLayout", "param_names", "initial_params", "sigmoid"]
 
 
 class ParamLayout:
@@ -115,6 +115,16 @@ def step3(p, al, x0, x1, x2, r0, r1, r2):
     return p, u0, u1, u2, cost
 
 
+def forward3(p, x0, x1, x2):
+    """:meth:`FastNetwork.forward` for h = 3, unrolled on floats (the same arithmetic, in the same order:
+    each output's ``sum`` of three products starts from 0, as the built-in does, then adds the bias)."""
+    a0 = _sig(p[0] * x0 + p[1] * x1 + p[2] * x2 + p[9])
+    a1 = _sig(p[3] * x0 + p[4] * x1 + p[5] * x2 + p[10])
+    a2 = _sig(p[6] * x0 + p[7] * x1 + p[8] * x2 + p[11])
+    return (0.0 + p[12] * a0 + p[13] * a1 + p[14] * a2 + p[21], 0.0 + p[15] * a0 + p[16] * a1 + p[17] * a2 + p[22],
+            0.0 + p[18] * a0 + p[19] * a1 + p[20] * a2 + p[23])
+
+
 class FastNetwork:
     """3-h-3 network in plain Python floats; ``params`` is the flat list (see module doc)."""
 
@@ -131,6 +141,8 @@ class FastNetwork:
     def forward(self, x0: float, x1: float, x2: float) -> tuple[float, float, float]:
         """Network output u_n for input x (no update)."""
         h, p = self.hidden, self.params
+        if h == 3:  # unrolled (:func:`forward3`)
+            return forward3(p, x0, x1, x2)
         c, o, ob = self._offsets
         a = [_sig(p[3 * i] * x0 + p[3 * i + 1] * x1 + p[3 * i + 2] * x2 + p[c + i]) for i in range(h)]
         return tuple(sum(p[o + r * h + i] * a[i] for i in range(h)) + p[ob + r] for r in range(3))

@@ -30,11 +30,17 @@ def _de_casteljau(points: np.ndarray, u: np.ndarray) -> np.ndarray:
     """Evaluate the curve with control points ``(n+1, 2)`` at parameters ``u`` (m,) -> ``(m, 2)``."""
     if len(points) == 0:
         return np.zeros((len(u), 2))
-    b = np.broadcast_to(points, (len(u),) + points.shape).copy()  # (m, n+1, 2)
-    uu = u[:, None, None]
-    for k in range(len(points) - 1, 0, -1):
-        b = (1.0 - uu) * b[:, :k] + uu * b[:, 1 : k + 1]
-    return b[:, 0]
+    u = np.asarray(u, dtype=float)
+    n1, m = len(points), len(u)
+    b = np.empty((n1, 2, m))  # point i, coordinate, sample: each level's slice is contiguous
+    b[:] = np.asarray(points, dtype=float)[:, :, None]
+    omu = 1.0 - u
+    left, right = np.empty((n1 - 1, 2, m)), np.empty((n1 - 1, 2, m))
+    for k in range(n1 - 1, 0, -1):  # b_i <- (1 - u) b_i + u b_(i+1), i < k, in buffers (no temporaries)
+        np.multiply(b[:k], omu, out=left[:k])
+        np.multiply(b[1:k + 1], u, out=right[:k])
+        np.add(left[:k], right[:k], out=b[:k])
+    return b[0].T.copy()
 
 
 def _count(points) -> int | None:
