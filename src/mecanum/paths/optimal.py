@@ -367,18 +367,21 @@ def _passes(curve, s, u, total, b, c, A, amax, x_mvc, limits: Limits) -> np.ndar
             raise ConfigError(
                 f"trajectory.{name}: {math.sqrt(xv):g} m/s is above what the limits allow "
                 f"{_where(curve, s[j], total, u[j])}: at most {math.sqrt(x_mvc[j]):.4g} m/s")
-    bl, cl, al = b.tolist(), c.tolist(), amax.tolist()
-    mv = x_mvc.tolist()
+    al, mv = amax.tolist(), x_mvc.tolist()
+    # each node's wheels that constrain the acceleration (|b| > 1e-12), found once for both passes
+    wheels = [[(bi, ci) for bi, ci in zip(bj, cj) if abs(bi) > 1e-12] for bj, cj in zip(b.tolist(), c.tolist())] \
+        if A is not None else [()] * n
 
     def bounds(j, xj):
         lo, hi = -al[j], al[j]
-        if A is not None:
-            for bi, ci in zip(bl[j], cl[j]):
-                if abs(bi) > 1e-12:
-                    p, q = (-A - ci * xj) / bi, (A - ci * xj) / bi
-                    if p > q:
-                        p, q = q, p
-                    lo, hi = max(lo, p), min(hi, q)
+        for bi, ci in wheels[j]:
+            p, q = (-A - ci * xj) / bi, (A - ci * xj) / bi
+            if p > q:
+                p, q = q, p
+            if p > lo:  # max(lo, p), min(hi, q): the same picks (the first argument on ties and NaN)
+                lo = p
+            if q < hi:
+                hi = q
         return lo, hi
 
     back = [0.0] * n
