@@ -84,6 +84,67 @@ def _csc_position(m, row: int, col: int) -> int:
     return pos
 
 
+def _qp_matrices(H: int, q, r, wT: float, jac: np.ndarray, dt: float, lateral: bool):
+    """The QP's fixed parts for horizon H, weights q, r, wT, the robot's J, dt and the lateral terms:
+    (P, A with placeholders where the reference enters, the positions of those in A's data, the mask of
+    the wheel rows, the shifted-plan indices of the primal and dual solutions). Built once per key
+    (:data:`_PATTERNS`), read only: each run's OSQP is set up from copies of the same numbers."""
+    import scipy.sparse as sp
+
+    nx = 3 * H  # states e_1..e_H, then inputs u_0..u_(H-1)
+    n = 6 * H
+    wq = np.tile(q, H)
+    wq[-3:] *= wT
+    P = sp.diags(np.concatenate([wq, np.tile(r, H)])).tocsc()
+    rows, cols, vals = [], [], []
+
+    def put(row, col, v):
+        rows.append(row), cols.append(col), vals.append(v)
+
+    for j in range(H):
+        for i in range(3):
+            put(3 * j + i, 3 * j + i, 1.0)  # e_(j+1)
+            put(3 * j + i, nx + 3 * j + i, -dt)  # -dt u_j
+        if j >= 1:  # -(I + dt A_j) e_j; the A_j entries get placeholders so they stay in the pattern
+            c0 = 3 * (j - 1)
+            for i in range(3):
+                put(3 * j + i, c0 + i, -1.0)
+            put(3 * j, c0 + 1, 1.0)
+            if lateral:
+                put(3 * j, c0 + 2, 1.0)
+            put(3 * j + 1, c0, 1.0)
+            put(3 * j + 1, c0 + 2, 1.0)
+    for j in range(H):  # J u_j
+        for w in range(4):
+            for i in range(3):
+                if jac[w, i] != 0.0:
+                    put(3 * H + 4 * j + w, nx + 3 * j + i, float(jac[w, i]))
+    A = sp.coo_matrix((vals, (rows, cols)), shape=(7 * H, n)).tocsc()
+    A.sum_duplicates()
+    A.sort_indices()
+    idx = []
+    for j in range(1, H):
+        c0 = 3 * (j - 1)
+        idx += [_csc_position(A, 3 * j, c0 + 1), _csc_position(A, 3 * j + 1, c0),
+                _csc_position(A, 3 * j + 1, c0 + 2)]
+        if lateral:
+            idx.append(_csc_position(A, 3 * j, c0 + 2))
+    wheel_mask = np.concatenate([np.zeros(3 * H), np.ones(4 * H)])
+    # the previous plan shifted by one stage, as indices (one gather per step instead of a concatenation):
+    # states e_2..e_H, e_H again; inputs u_1..u_(H-1), u_(H-1) again; the duals alike (4 wheels a stage)
+    x, y = np.arange(n), np.arange(7 * H)
+    shift_x = np.concatenate([x[3:3 * H], x[3 * H - 3:3 * H], x[3 * H + 3:], x[-3:]])
+    shift_y = np.concatenate([y[3:3 * H], y[3 * H - 3:3 * H], y[3 * H + 4:], y[-4:]])
+    parts = (np.asarray(idx, dtype=np.int64), wheel_mask, shift_x, shift_y)
+    for v in parts:
+        v.setflags(write=False)
+    return (P, A, *parts)
+
+
+#: :func:`_qp_matrices` by (H, q, r, wT, J, dt, lateral): a bench builds the same QP for every run of a controller.
+_PATTERNS: dict = {}
+
+
 class MPCController:
     """LTV-MPC tracking controller (module docstring).
 
@@ -136,56 +197,15 @@ class MPCController:
                 "check_termination": 5, "warm_starting": self.warm, "polishing": False}
 
     def _build(self, jac: np.ndarray, dt: float, limit: float, lateral: bool = False) -> None:
-        import scipy.sparse as sp
-
-        H = self.H
-        nx = 3 * H  # states e_1..e_H, then inputs u_0..u_(H-1)
-        n = 6 * H
-        wq = np.tile(self.q, H)
-        wq[-3:] *= self.wT
-        P = sp.diags(np.concatenate([wq, np.tile(self.r, H)])).tocsc()
-        rows, cols, vals = [], [], []
-
-        def put(r, c, v):
-            rows.append(r), cols.append(c), vals.append(v)
-
-        for j in range(H):
-            for i in range(3):
-                put(3 * j + i, 3 * j + i, 1.0)  # e_(j+1)
-                put(3 * j + i, nx + 3 * j + i, -dt)  # -dt u_j
-            if j >= 1:  # -(I + dt A_j) e_j; the A_j entries get placeholders so they stay in the pattern
-                c0 = 3 * (j - 1)
-                for i in range(3):
-                    put(3 * j + i, c0 + i, -1.0)
-                put(3 * j, c0 + 1, 1.0)
-                if lateral:
-                    put(3 * j, c0 + 2, 1.0)
-                put(3 * j + 1, c0, 1.0)
-                put(3 * j + 1, c0 + 2, 1.0)
-        for j in range(H):  # J u_j
-            for w in range(4):
-                for i in range(3):
-                    if jac[w, i] != 0.0:
-                        put(3 * H + 4 * j + w, nx + 3 * j + i, float(jac[w, i]))
-        A = sp.coo_matrix((vals, (rows, cols)), shape=(7 * H, n)).tocsc()
-        A.sum_duplicates()
-        A.sort_indices()
-        idx = []
-        for j in range(1, H):
-            c0 = 3 * (j - 1)
-            idx += [_csc_position(A, 3 * j, c0 + 1), _csc_position(A, 3 * j + 1, c0),
-                    _csc_position(A, 3 * j + 1, c0 + 2)]
-            if lateral:
-                idx.append(_csc_position(A, 3 * j, c0 + 2))
-        self._ax_idx = np.asarray(idx, dtype=np.int64)
-        self._wheel_mask = np.concatenate([np.zeros(3 * H), np.ones(4 * H)])
-        # the previous plan shifted by one stage, as indices (one gather per step instead of a concatenation):
-        # states e_2..e_H, e_H again; inputs u_1..u_(H-1), u_(H-1) again; the duals alike (4 wheels a stage)
-        x, y = np.arange(n), np.arange(7 * H)
-        self._shift_x = np.concatenate([x[3:3 * H], x[3 * H - 3:3 * H], x[3 * H + 3:], x[-3:]])
-        self._shift_y = np.concatenate([y[3:3 * H], y[3 * H - 3:3 * H], y[3 * H + 4:], y[-4:]])
+        key = (self.H, self.q.tobytes(), self.r.tobytes(), self.wT, jac.shape, jac.tobytes(), dt, lateral)
+        if key not in _PATTERNS:  # the same matrices for every run of this robot, dt and horizon
+            if len(_PATTERNS) >= 64:
+                _PATTERNS.clear()
+            _PATTERNS[key] = _qp_matrices(self.H, self.q, self.r, self.wT, jac, dt, lateral)
+        P, A, self._ax_idx, self._wheel_mask, self._shift_x, self._shift_y = _PATTERNS[key]
+        H, n = self.H, 6 * self.H
         self.prob = self.osqp.OSQP()
-        self.prob.setup(P, np.zeros(n), A, -np.ones(7 * H), np.ones(7 * H), **self._settings())
+        self.prob.setup(P.copy(), np.zeros(n), A.copy(), -np.ones(7 * H), np.ones(7 * H), **self._settings())
         # OSQP's Python wrapper spends ~30 us per step building result namespaces and
         # caches for derivatives; its extension object does the same work without them
         # (docs/decisions.md#mpc-fast-path). Used when present, the public API otherwise.
