@@ -239,7 +239,7 @@ class FusedLoop:
         return plan[0](q, al, plan[3], x0, x1, eph, exr, eyr, ref[3], ref[4], ref[5], plan[4], plan[5])
 
     def noisy(self, x, y, phi, n0, n1, n2):
-        """The measured pose under the scenario's noise (``Simulation._measure``), standard normals n."""
+        """The measured pose under the scenario's noise (``Simulation.step``'s measurement), standard normals n."""
         sxy, sphi = self.noise
         return x + sxy * n0, y + sxy * n1, wrap_angle_scalar(phi + sphi * n2)
 

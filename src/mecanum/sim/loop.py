@@ -329,7 +329,8 @@ def noise_source(noise, seeds, n_steps: int, block: int = 64):
 
 
 class BatchMeasurement:
-    """:meth:`Simulation._measure` for B rollouts with ``on_bad_pose = "stop"``.
+    """The measurement of :meth:`Simulation.step` (:func:`mecanum.sim.stepper.advance`) for B rollouts
+    with ``on_bad_pose = "stop"``.
 
     ``noise`` (B, 2) sigmas (sigma_xy, sigma_phi) or None, ``seeds`` (B,) ints (each noisy
     rollout draws from ``default_rng(seed)`` as ``Simulation.run(seed)``), ``n_steps`` the

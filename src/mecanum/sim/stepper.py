@@ -31,7 +31,8 @@ _TWO_PI = 2.0 * math.pi  # (as mecanum.model.geometry's wrap_angle_scalar)
 def pose_problem(x: float, y: float, phi: float, good, max_jump2: float, motion: float = 0.0) -> str | None:
     """What is wrong with a measured pose, or None: non-finite, or farther than sqrt(max_jump2) (m)
     from the previous good measured position ``good`` (x, y) (None at the first step);
-    ``motion`` is the part of that allowance that is the step's expected motion (:func:`mecanum.sim.loop.step_motion`)."""
+    ``motion`` is the part of that allowance that is the step's expected motion
+    (:func:`mecanum.sim.loop.step_motion`)."""
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(phi)):
         return "is not finite"
     if good is not None and ((x - good[0]) * (x - good[0]) + (y - good[1])

@@ -241,7 +241,7 @@ class BatchSimulation:
             ref = refs[k]
             x, y, phi = st.x, st.y, st.phi
             cph, sph = errors_rows(ref, x, y, phi, E)  # 1. errors of the true pose (the log row, the metrics)
-            mp = meas.measure(k, x, y, phi)  # 2. measurement (Simulation._measure)
+            mp = meas.measure(k, x, y, phi)  # 2. measurement (Simulation.step's)
             bad, msgs = meas.check(k, *mp, st.alive)
             if bad is not None:
                 st.fail(bad, POSE_ERROR, k, msgs)
