@@ -230,6 +230,37 @@ def test_bench_workers_give_the_one_process_rows():
             assert np.array_equal(xy, two.traces[name][key])
 
 
+def test_bench_report_from_its_drawing_process_is_the_regenerated_one(tmp_path, monkeypatch, capsys):
+    """`mecanum bench` draws its report in the process it forked at the start; the files are those that
+    `mecanum bench --report` (drawn here) makes of the same bench.json, byte for byte."""
+    import shutil
+
+    from mecanum.analysis import drawing
+    from mecanum.cli import main
+
+    made = []
+    init = drawing.DrawingProcess.__init__
+
+    def spy(self, *a, **k):
+        init(self, *a, **k)
+        made.append(self)
+    monkeypatch.setattr(drawing.DrawingProcess, "__init__", spy)
+    out = tmp_path / "b"
+    assert main(["bench", "--controllers", "reference", "nn", "--trajectories", "circle", "default", "--profiles",
+                 "paper", "--scenarios", "nominal", "offset", "--out", str(out)]) == 0
+    assert len(made) == 1 and made[0]._conn is None  # used and reaped
+    again = tmp_path / "again"
+    shutil.copytree(out, again)
+    shutil.rmtree(again / "figures")
+    (again / "report.md").unlink()
+    assert main(["bench", "--report", str(again)]) == 0
+    names = sorted(f.name for f in (out / "figures").iterdir())
+    assert names == sorted(f.name for f in (again / "figures").iterdir()) and len(names) >= 4
+    for n in names:
+        assert (out / "figures" / n).read_bytes() == (again / "figures" / n).read_bytes(), n
+    assert (out / "report.md").read_bytes() == (again / "report.md").read_bytes()
+
+
 def test_bench_workers_option_is_checked(tmp_path):
     r = subprocess.run([sys.executable, "-m", "mecanum", "bench", "--quick", "--workers", "0", "--out",
                         str(tmp_path / "b")], capture_output=True, text=True)

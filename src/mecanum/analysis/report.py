@@ -271,8 +271,11 @@ def _header(doc: dict, failed: list, command: str) -> list[str]:
                     "medians over rollouts of each rollout's median (or 95th percentile) step time.", ""]
 
 
-def write_report(out, doc: dict, traces: dict, command: str = "") -> list[Path]:
+def write_report(out, doc: dict, traces: dict, command: str = "", drawing=None) -> list[Path]:
     """Write ``report.md`` and ``figures/*.png`` into folder ``out``; return the files written.
+
+    ``drawing``: a :class:`~mecanum.analysis.drawing.DrawingProcess` forked earlier, which draws the
+    figures (it has imported matplotlib while the bench ran); without one they are drawn here.
 
     With a sensing axis the leaderboards use the first sensor's rows and a ``## Sensing`` section
     tables every sensor (:mod:`mecanum.analysis.sensing`)."""
@@ -333,17 +336,24 @@ def write_report(out, doc: dict, traces: dict, command: str = "") -> list[Path]:
               "- max abs e_phi: largest heading error (wrapped). IAE: integral of the position error over time.",
               "- effort: integral of sum |w_i| over time (rad). Failed rollouts are excluded from the means and "
               "counted in `failed`; a controller with failures ranks after those without.", ""]
-    from mecanum.analysis.drawing import PRELOAD, draw_all
+    from mecanum.analysis.drawing import PRELOAD, draw_all, given_jobs
 
+    order = ("error_vs_compute", "paths_", "bar_")  # the costliest first: no process idles at the end
+    jobs = sorted(jobs, key=lambda j: [j[0].name.startswith(p) for p in order].index(True))
+    if drawing is not None:  # it has imported matplotlib meanwhile: it draws while this process writes
+        drawing.start(given_jobs, jobs)
     with atomic_writer(out / "report.md") as fh:
         fh.write("\n".join(lines))
-    order = ("error_vs_compute", "paths_", "bar_")  # the costliest first: no process idles at the end
-    draw_all(sorted(jobs, key=lambda j: [j[0].name.startswith(p) for p in order].index(True)), preload=PRELOAD)
+    if drawing is not None:
+        drawing.finish()
+    else:
+        draw_all(jobs, preload=PRELOAD)
     return written + [out / "report.md"]
 
 
-def write_outputs(out, result, cfg, command: str = "") -> list[str]:
+def write_outputs(out, result, cfg, command: str = "", drawing=None) -> list[str]:
     """Write a bench folder: bench.json, traces.npz, report.md, figures/, config.toml; return the names.
+    ``drawing``: as for :func:`write_report`.
 
     Everything is staged and published at the end (io.staged_output): a bench that fails
     while writing leaves nothing new in ``out``.
@@ -359,7 +369,7 @@ def write_outputs(out, result, cfg, command: str = "") -> list[str]:
             jsonout.dump(doc, fh, indent=1)  # strict JSON: a non-finite figure is null
             fh.write("\n")
         save_traces(stage / "traces.npz", result.traces)
-        write_report(stage, doc, result.traces, command)
+        write_report(stage, doc, result.traces, command, drawing)
         write_config(cfg, stage / "config.toml", note=f"Bench matrix resolved into [bench].\n{command}")
         names = sorted(f.name for f in stage.iterdir())
     return names

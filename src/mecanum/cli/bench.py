@@ -70,9 +70,12 @@ def run(args) -> int:
     sensing = f" x {len(m.sensors)} sensors" if m.sensing else ""
     print(f"bench: {m.size} rollouts ({len(m.controllers)} controllers x {len(m.trajectories)} trajectories x "
           f"{len(m.profiles)} profiles x {len(m.scenarios)} scenarios{sensing}), plant {cfg.simulation.plant}")
-    result = run_bench(cfg, m, workers=args.workers)
-    result.meta["command"] = command
-    write_outputs(out, result, cfg, command)
+    from mecanum.analysis.drawing import DrawingProcess
+
+    with DrawingProcess() as drawing:  # imports matplotlib while the rollouts run, then draws the report
+        result = run_bench(cfg, m, workers=args.workers)
+        result.meta["command"] = command
+        write_outputs(out, result, cfg, command, drawing)
     doc = result.to_dict()
     print(summary_text(doc))
     failed = sum(r["status"] != "ok" for r in doc["rows"])
