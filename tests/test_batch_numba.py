@@ -133,3 +133,73 @@ def test_sweep_with_the_numba_backend_equals_the_default(tmp_path):
                 assert v == b[key], key
                 continue
             assert math.isclose(x, y, rel_tol=TOL, abs_tol=TOL), (key, v, b[key])
+
+
+def _sym_rows(h, rng):
+    """Network starts for h hidden units: (rows, which the kernel holds as one unit, learning rates)."""
+    from mecanum.sim.batch.kernel import sym_start  # (compiled: callable from Python too)
+
+    n = 7 * h + 3
+    zero = np.zeros(n)
+    out_only = zero.copy()
+    out_only[4 * h + 1] = 0.01  # W2[0, 1]: only one output weight differs
+    neg_zero = zero.copy()
+    neg_zero[3] = -0.0  # W1[1, 0] = -0.0 beside W1[0, 0] = 0.0: not the same bits
+    q = 0.3 * rng.standard_normal(10)  # a symmetric start that is not zero
+    sym = np.concatenate([np.tile(q[0:3], h), np.full(h, q[3]), np.repeat(q[4:7], h), q[7:10]])
+    rows = [zero, 0.2 * rng.standard_normal(n), out_only, neg_zero, sym, zero, sym, zero]
+    rates = [0.1, 0.1, 0.1, 0.1, 0.1, 5.0, 0.7, 0.1]  # (the sixth diverges)
+    return np.array(rows), [bool(sym_start(r, h)[0]) for r in rows], rates
+
+
+@pytest.mark.parametrize("body", [
+    {}, {"order": "learn-then-act"}, {"guard": "fallback", "weight_bound": 30.0}, {"hidden": 5}, {"hidden": 1},
+])
+def test_symmetric_and_asymmetric_networks_mixed_are_the_exact_numpy_loop(body):
+    """Rollouts whose hidden units are identical bit for bit (the zero start, a symmetric non-zero one:
+    the kernel trains one unit for all) beside asymmetric ones (a random start, one output weight or one
+    zero's sign apart: the general path), with noise, a diverging one and an odd last one. Nothing but
+    training changes the weights and training keeps a symmetric network symmetric, so a rollout keeps
+    its path from its first step to its last."""
+    from mecanum.sim.build import build_robot, build_trajectory
+
+    h = body.get("hidden", 3)
+    rows, sym, rates = _sym_rows(h, np.random.default_rng(3))
+    if h > 1:
+        assert sym == [True, False, False, False, True, True, True, True]
+    cfg = _cfg()
+    traj, robot = build_trajectory(cfg), build_robot(cfg)
+    flags = {k: v for k, v in body.items() if k != "hidden"}
+    noise = [(0.002, 0.003) if i % 3 == 1 else (0.0, 0.0) for i in range(8)]
+    for B in (8, 7):
+        kw = dict(hidden=h, params=rows[:B], learning_rate=rates[:B], noise=noise[:B], seeds=np.arange(B), **flags)
+        fast = BatchSimulation(traj, robot, B, backend="numba", **kw).run()
+        _same(fast, BatchSimulation(traj, robot, B, exact_exp=True, **kw).run(), f"{body} B={B}")
+        if "guard" not in body:
+            assert fast.status_names()[5] == "diverged" and 0 < fast.fail_step[5] < traj.steps
+
+
+@pytest.mark.parametrize("h", [3, 5])
+def test_one_unit_for_a_symmetric_network_is_the_general_step_bit_for_bit(h):
+    """The kernel's step of a symmetric network (its 10 values) against the general step on its
+    weights expanded: u_n, cost, the guard's verdict and every weight after it, over states drawn from
+    tiny to beyond the bounds, both orders and both guards."""
+    from mecanum.sim.batch.kernel import _guard, _guard_sym, sym_start, sym_store
+
+    rng = np.random.default_rng(11)
+    verdicts = set()
+    for t in range(3000):
+        q = tuple(rng.standard_normal(10) * 10.0 ** rng.uniform(-3, 1))
+        p = np.zeros(7 * h + 3)
+        sym_store(q, p, h)
+        assert sym_start(p, h) == (True, q)
+        x = rng.standard_normal(6) * 10.0 ** rng.uniform(-3, 0.5)
+        g = np.zeros(16)
+        g[8:11] = 10.0 ** rng.uniform(-2, 0.5), 10.0 ** rng.uniform(-0.5, 1.5), 10.0 ** rng.uniform(-1, 1)
+        flags = np.array([0, t % 2, (t // 2) % 2, 0, 1, h], dtype=np.int64)
+        want = _guard(p, np.empty_like(p), h, g, *x, flags, np.empty(h))
+        q1, *got = _guard_sym(q, h, g, *x, flags)
+        sym_store(q1, after := np.zeros_like(p), h)
+        assert tuple(got) == tuple(want) and np.array_equal(after, p), (t, q, x, g[8:11], flags)
+        verdicts.add(want[-1])
+    assert verdicts == {0, 1, 2, 3}  # kept, fell back, stopped on the weights, on the output

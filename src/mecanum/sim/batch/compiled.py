@@ -20,31 +20,39 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from mecanum.sim.batch.kernel import DIVERGED, NNET, NO_NETS, NO_TRACK, NTRACK, OK, compiled_part, step
+from mecanum.sim.batch.kernel import (DIVERGED, NNET, NO_NETS, NO_TRACK, NTRACK, OK, compiled_part, step, sym_start,
+                                     sym_store)
 
 NSUMS = NTRACK + NNET
 NOISE_PART = 256  # noisy rollouts run this many at a time (their draws: 26 kB per rollout of 1,072 steps)
 
 
 @compiled_part
-def _roll(i, ins):
-    """Rollout i's part of the block's inputs (gains, weights, Z row, radii, info row) and its scratch
-    rows (the hidden activations; the weights before a step, for the fallback guard)."""
+def _roll(i, run, ins):
+    """Rollout i's part of the block's inputs (gains, weights, Z row, radii, info row), its scratch
+    rows (the hidden activations; the weights before a step, for the fallback guard), and whether its
+    network is symmetric (then its weights are held as values in its state: :func:`_start`)."""
     gains, P, zrows, radii, info, act, before = ins
-    return gains[i], P[i], zrows[i], radii[i], act[i], before[i], info[i]
+    sym = run[2] == 2 and sym_start(P[i], run[5][5])[0]
+    return gains[i], P[i], zrows[i], radii[i], act[i], before[i], info[i], sym
 
 
 @compiled_part
-def _start(i, Q):
-    """Rollout i's state before its first step: its initial pose, no previous measurement, sums 0."""
-    return (Q[i, 0], Q[i, 1], Q[i, 2], 0.0, 0.0), NO_TRACK, NO_NETS
+def _start(i, Q, run, roll):
+    """Rollout i's state before its first step: its initial pose, no previous measurement, sums 0, and
+    its network's 10 values if it is symmetric (a symmetric network stays so: kernel._train_sym)."""
+    q = sym_start(roll[1], run[5][5])[1] if roll[7] else (0.0,) * 10
+    return (Q[i, 0], Q[i, 1], Q[i, 2], 0.0, 0.0), NO_TRACK, NO_NETS, q
 
 
 @compiled_part
-def _end(i, o, k, st, outs):
-    """Rollout i's results: outcome ``o`` at step ``k`` (-1 when it finished), final pose, sums."""
+def _end(i, o, k, st, roll, run, outs):
+    """Rollout i's results: outcome ``o`` at step ``k`` (-1 when it finished), final pose, sums; a
+    symmetric network's weights back into its row."""
     acc, Q, outcome, step_of = outs
-    (x, y, phi, _, _), track, nets = st
+    (x, y, phi, _, _), track, nets, q = st
+    if roll[7]:
+        sym_store(q, roll[1], run[5][5])
     outcome[i], step_of[i] = o, (-1 if o == OK else k)
     Q[i, 0], Q[i, 1], Q[i, 2] = x, y, phi
     for j in range(NTRACK):
@@ -62,15 +70,15 @@ def _alone(i, k, st, run, roll, outs):
         if o != OK:
             break
         k += 1
-    _end(i, o, k, st, outs)
+    _end(i, o, k, st, roll, run, outs)
 
 
 @compiled_part
 def _pair(a, b, run, ins, outs):
     """Rollouts a and b step by step side by side (two independent dependency chains for the
     out-of-order core to overlap); when one stops, the other goes on alone."""
-    ra, rb = _roll(a, ins), _roll(b, ins)
-    sa, sb = _start(a, outs[1]), _start(b, outs[1])
+    ra, rb = _roll(a, run, ins), _roll(b, run, ins)
+    sa, sb = _start(a, outs[1], run, ra), _start(b, outs[1], run, rb)
     oa = ob = OK
     k = 0
     while k < run[0].shape[0]:
@@ -83,7 +91,7 @@ def _pair(a, b, run, ins, outs):
         if o == OK:
             _alone(i, k + 1, st, run, roll, outs)
         else:
-            _end(i, o, k, st, outs)
+            _end(i, o, k, st, roll, run, outs)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -96,7 +104,8 @@ def run_rollouts(refs, dt, ctl, gains, P, consts, Z, zrows, radii, flags, acc, Q
     for a in range(0, B - 1, 2):
         _pair(a, a + 1, run, ins, outs)
     if B % 2:
-        _alone(B - 1, 0, _start(B - 1, Q), run, _roll(B - 1, ins), outs)
+        roll = _roll(B - 1, run, ins)
+        _alone(B - 1, 0, _start(B - 1, Q, run, roll), run, roll, outs)
 
 
 def run_block(sim):

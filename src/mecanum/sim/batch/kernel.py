@@ -120,14 +120,93 @@ def _train(p, h, al, x0, x1, x2, r0, r1, r2, act):
 
 @compiled_part
 def _weights_ok(p, wb):
-    """Every weight finite and within +-wb (``BatchNetwork.check``'s max <= wb and min >= -wb)."""
+    """Every weight (an array, or a symmetric network's 10 values) finite and within +-wb
+    (``BatchNetwork.check``'s max <= wb and min >= -wb)."""
     m = 0.0
     nan = False
-    for j in range(p.size):
-        v = p[j]
+    for v in p:
         m = max(m, abs(v))  # (max may drop a NaN: counted apart)
         nan |= v != v
     return m <= wb and not nan
+
+
+@compiled_part
+def _same(a, b):
+    """a and b the same double (0.0 and -0.0 differ; NaN is never the same)."""
+    return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+
+
+@compiled_part
+def sym_start(p, h):
+    """(whether the h hidden units of the network ``p`` are identical bit for bit, its 10 distinct values
+    (W1's row, b1's value, W2's three row values, b2); see :func:`_train_sym`)."""
+    o = 4 * h
+    q = (p[0], p[1], p[2], p[3 * h], p[o], p[o + h], p[o + 2 * h], p[7 * h], p[7 * h + 1], p[7 * h + 2])
+    for i in range(1, h):
+        if not (_same(p[3 * i], p[0]) and _same(p[3 * i + 1], p[1]) and _same(p[3 * i + 2], p[2])
+                and _same(p[3 * h + i], p[3 * h]) and _same(p[o + i], p[o]) and _same(p[o + h + i], p[o + h])
+                and _same(p[o + 2 * h + i], p[o + 2 * h])):
+            return False, q
+    return True, q
+
+
+@compiled_part
+def sym_store(q, p, h):
+    """The symmetric network ``q`` written back into its ``h``-unit weight row ``p``."""
+    wa, wb, wc, cc, va, vb, vc, d0, d1, d2 = q
+    o = 4 * h
+    for i in range(h):
+        p[3 * i], p[3 * i + 1], p[3 * i + 2], p[3 * h + i] = wa, wb, wc, cc
+        p[o + i], p[o + h + i], p[o + 2 * h + i] = va, vb, vc
+    p[7 * h], p[7 * h + 1], p[7 * h + 2] = d0, d1, d2
+
+
+@compiled_part
+def _forward_sym(q, h, x0, x1, x2):
+    """:func:`_forward` on a symmetric network ``q``: one unit's activation stands for the h identical ones,
+    and each output's h equal products are still added left to right. (a, u_n)."""
+    wa, wb, wc, cc, va, vb, vc, d0, d1, d2 = q
+    a = _sig(wa * x0 + wb * x1 + wc * x2 + cc)
+    t0, t1, t2 = va * a, vb * a, vc * a
+    u0, u1, u2 = t0, t1, t2
+    for _ in range(1, h):
+        u0 += t0
+        u1 += t1
+        u2 += t2
+    return a, u0 + d0, u1 + d1, u2 + d2
+
+
+@compiled_part
+def _train_sym(q, h, al, x0, x1, x2, r0, r1, r2):
+    """:func:`_train` on a symmetric network ``q`` (its 10 values): every unit's update is the same
+    operations on the same numbers, so the network stays symmetric and one unit's update is all of them.
+    (q after it, u_n before it, its cost)."""
+    a, u0, u1, u2 = _forward_sym(q, h, x0, x1, x2)
+    s0, s1, s2 = u0 - r0, u1 - r1, u2 - r2
+    cost = 0.5 * (s0 * s0 + s1 * s1 + s2 * s2)
+    wa, wb, wc, cc, va, vb, vc, d0, d1, d2 = q
+    kk = al * (a * (1.0 - a) * (va * s0 + vb * s1 + vc * s2))
+    g0, g1, g2 = al * s0, al * s1, al * s2
+    q = (wa - kk * x0, wb - kk * x1, wc - kk * x2, cc - kk, va - g0 * a, vb - g1 * a, vc - g2 * a,
+         d0 - g0, d1 - g1, d2 - g2)
+    return q, u0, u1, u2, cost
+
+
+@compiled_part
+def _guard_sym(q, h, g, x0, x1, x2, r0, r1, r2, flags):
+    """:func:`_guard` on a symmetric network ``q`` (its 10 values hold every weight): (q after the step,
+    u_n, cost, verdict); the fallback restores q from before the step, still symmetric."""
+    learn_first, fallback = flags[1], flags[2]
+    ob = g[10]
+    q1, u0, u1, u2, cost = _train_sym(q, h, g[8], x0, x1, x2, r0, r1, r2)
+    if learn_first:
+        _, u0, u1, u2 = _forward_sym(q1, h, x0, x1, x2)
+    out_ok = abs(u0) <= ob and abs(u1) <= ob and abs(u2) <= ob
+    if out_ok and _weights_ok(q1, g[9]):
+        return q1, u0, u1, u2, cost, 0
+    if not fallback:
+        return q1, u0, u1, u2, cost, 2 if out_ok else 3
+    return q, r0, r1, r2, cost, 1
 
 
 @compiled_part
@@ -219,16 +298,17 @@ def _guard(p, before, h, g, x0, x1, x2, r0, r1, r2, flags, act):
 
 @compiled_part
 def step(k, st, run, roll):
-    """Step k of one rollout: its state ``st`` = (pose, track, nets) -> (outcome, the state after it).
+    """Step k of one rollout: its state ``st`` = (pose, track, nets, q) -> (outcome, the state after it).
 
-    pose = (x, y, phi, the previous measurement's x, y); ``run`` = (refs, dt, controller 0/1/2,
-    model constants (1/r, lever, wheel-speed limit), Z, flags), the block's; ``roll`` = (gains row,
-    weights (trained in place), Z row or -1, true radii, act and before (scratch), info row), the
-    rollout's. On a stop (DIVERGED, POSE) the state returned is the one before step k and the info
-    row holds what the message needs."""
-    (x, y, phi, px, py), track, nets = st
+    pose = (x, y, phi, the previous measurement's x, y); q = a symmetric network's 10 values
+    (:func:`sym_start`; unused otherwise); ``run`` = (refs, dt, controller 0/1/2, model constants
+    (1/r, lever, wheel-speed limit), Z, flags), the block's; ``roll`` = (gains row, weights (trained in
+    place unless symmetric), Z row or -1, true radii, act and before (scratch), info row, whether the
+    network is symmetric), the rollout's. On a stop (DIVERGED, POSE) the state returned is the one
+    before step k and the info row holds what the message needs."""
+    (x, y, phi, px, py), track, nets, q = st
     refs, dt, ctl, consts, Z, flags = run
-    g, p, zrow, rad, act, before, info = roll
+    g, p, zrow, rad, act, before, info, sym = roll
     xd, yd, phd, vxd, vyd, omd = refs[k, 0], refs[k, 1], refs[k, 2], refs[k, 3], refs[k, 4], refs[k, 5]
     ex, ey, eph = xd - x, yd - y, _wrap(phd - phi)
     c, s = math.cos(phi), math.sin(phi)
@@ -248,7 +328,10 @@ def step(k, st, run, roll):
         if ctl == 2:
             r0, r1, r2 = vxd - vx, vyd - vy, omd - om
             x0, x1 = (mex, mey) if flags[0] else (erx, ery)  # the network's input frame: world or robot
-            u0, u1, u2, cost, verdict = _guard(p, before, flags[5], g, x0, x1, meph, r0, r1, r2, flags, act)
+            if sym:
+                q, u0, u1, u2, cost, verdict = _guard_sym(q, flags[5], g, x0, x1, meph, r0, r1, r2, flags)
+            else:
+                u0, u1, u2, cost, verdict = _guard(p, before, flags[5], g, x0, x1, meph, r0, r1, r2, flags, act)
             if verdict >= 2:
                 info[0] = verdict - 2.0  # whether the output was the reason
                 return DIVERGED, st
@@ -257,4 +340,4 @@ def step(k, st, run, roll):
     w0, w1, w2, w3, peak = _wheels(vx, vy, om, consts[0], consts[1], consts[2])
     track = _track(track, ex, ey, eph, w0, w1, w2, w3, peak)
     x, y, phi = _plant(x, y, phi, w0, w1, w2, w3, rad, consts[1], dt, flags[4], c, s)
-    return OK, ((x, y, phi, mx, my), track, nets)
+    return OK, ((x, y, phi, mx, my), track, nets, q)
