@@ -4,7 +4,9 @@ Each function is :mod:`mecanum.sim.batch.loop`'s arithmetic for one rollout, in 
 libm's ``exp``/``sin``/``cos`` (the single loop's ``math``): the numpy loop's numbers with
 ``exact_exp=True``, bit for bit (docs/decisions.md#batch-numba). :func:`step` takes a rollout's
 state as values and returns the new one (no per-step write to memory but the network's weights), so
-that two rollouts' steps placed side by side form two independent dependency chains.
+that two rollouts' steps placed side by side form two independent dependency chains. A network whose
+hidden units are identical bit for bit (the paper's zero start) is held in the state as 10 values and
+trained as one unit (:func:`sym_start`, :func:`_train_sym`): the same numbers, a third of the work.
 """
 
 from __future__ import annotations
