@@ -6,6 +6,7 @@ runs short; the kernel is compiled once per machine (numba's on-disk cache).
 """
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -203,3 +204,31 @@ def test_one_unit_for_a_symmetric_network_is_the_general_step_bit_for_bit(h):
         assert tuple(got) == tuple(want) and np.array_equal(after, p), (t, q, x, g[8:11], flags)
         verdicts.add(want[-1])
     assert verdicts == {0, 1, 2, 3}  # kept, fell back, stopped on the weights, on the output
+
+
+def test_the_kernel_digest_is_the_one_compiled_py_names():
+    """numba's on-disk cache of run_rollouts is checked against compiled.py only: an edit of kernel.py
+    must change compiled.py too (KERNEL_SHA256), else a stale compiled kernel could run."""
+    from mecanum.sim.batch import compiled
+
+    digest = compiled.kernel_digest()
+    assert compiled.KERNEL_SHA256 == digest, f"kernel.py changed: set KERNEL_SHA256 = {digest!r} in compiled.py"
+    assert compiled.CACHE and type(compiled.run_rollouts._cache).__name__ != "NullCache"
+
+
+def test_a_kernel_that_does_not_match_its_digest_is_compiled_without_the_disk_cache(tmp_path):
+    """A kernel.py whose digest is not compiled.py's (edited without the line): the cache is off."""
+    import shutil
+    import subprocess
+    import sys
+
+    import mecanum
+
+    pkg = tmp_path / "mecanum"
+    shutil.copytree(mecanum.__path__[0], pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    with open(pkg / "sim" / "batch" / "kernel.py", "a", encoding="utf-8") as fh:
+        fh.write("\n# an edit\n")
+    code = "from mecanum.sim.batch import compiled; print(compiled.CACHE, compiled.run_rollouts._cache.__class__.__name__)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**os.environ, "PYTHONPATH": str(tmp_path)}, cwd=tmp_path).stdout
+    assert out.split() == ["False", "NullCache"]

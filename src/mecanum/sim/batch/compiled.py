@@ -24,6 +24,23 @@ from mecanum.sim.batch.kernel import (DIVERGED, NNET, NO_NETS, NO_TRACK, NTRACK,
                                      sym_store)
 
 NSUMS = NTRACK + NNET
+#: SHA-256 of kernel.py. numba checks its on-disk cache of :func:`run_rollouts` against this file's
+#: time stamp and size only, not against kernel.py, whose functions are compiled into it: a kernel edit
+#: must change this line too (a test fails until it does), so this file changes and the cache is
+#: rebuilt. Should the two disagree anyway (kernel.py edited, this line not), the on-disk cache is not
+#: used at all: compiled afresh in each process, never stale code (docs/decisions.md#batch-numba).
+KERNEL_SHA256 = "33905c8d7d9b8d4bd3395d2adf8296ef00c5a5dbb2fcb9e28cc28838c1efcac2"
+
+
+def kernel_digest() -> str:
+    """SHA-256 of kernel.py as it is on disk."""
+    import hashlib
+    from pathlib import Path
+
+    return hashlib.sha256((Path(__file__).parent / "kernel.py").read_bytes()).hexdigest()
+
+
+CACHE = kernel_digest() == KERNEL_SHA256
 NOISE_PART = 256  # noisy rollouts run this many at a time (their draws: 26 kB per rollout of 1,072 steps)
 
 
@@ -94,7 +111,7 @@ def _pair(a, b, run, ins, outs):
             _end(i, o, k, st, roll, run, outs)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=CACHE, error_model="numpy", _nrt=False)
 def run_rollouts(refs, dt, ctl, gains, P, consts, Z, zrows, radii, flags, acc, Q, outcome, step, info, act, before):
     """Every rollout of a block, two at a time (see the module doc); results into the (B, ...)
     output arrays ``acc`` (metric sums), ``Q`` (poses: start in, final out), ``outcome``, ``step``
