@@ -31,9 +31,16 @@ def run_metrics(cfg, result, robot, comparison_rows=()) -> dict:
     return m
 
 
+#: A run's figures from the costliest to the cheapest (CPU of each, measured on the default run: the
+#: animation 0.55 s, these 0.27 down to 0.13 s); figures not named here come after them, in file order.
+COSTLIEST_FIRST = ("animation.gif", "fig10_", "fig06_", "fig07_", "fig09_", "fig08_", "fig03_", "fig13_",
+                   "fig11_", "fig12_", "fig04_", "fig05_")
+
+
 def figure_jobs(result, traj, out, robot, animation: bool = True) -> list:
-    """A run's figure jobs (name, zero-argument drawing function) into folder ``out``: the animation first
-    (the costliest: a process starts on it at once), then the paper's figures in file order."""
+    """A run's figure jobs (name, zero-argument drawing function) into folder ``out``, the costliest
+    first (:data:`COSTLIEST_FIRST`): the processes that share them take the next one as they finish,
+    so the big ones start early and the small ones fill the end (no process idles at the end)."""
     from functools import partial
 
     from mecanum.analysis import figures as fig
@@ -41,7 +48,10 @@ def figure_jobs(result, traj, out, robot, animation: bool = True) -> list:
     jobs = fig.run_figure_jobs(result, traj, out, robot)
     if animation:
         jobs.insert(0, ("animation.gif", partial(fig.save_animation, result, traj, out / "animation.gif", robot)))
-    return jobs
+
+    def rank(job):
+        return next((i for i, p in enumerate(COSTLIEST_FIRST) if job[0].startswith(p)), len(COSTLIEST_FIRST))
+    return sorted(jobs, key=rank)  # (stable: the unnamed keep their file order)
 
 
 def write_run(out, cfg, result, traj, comparison_rows, robot, figures: bool = True, animation: bool = True,
@@ -86,7 +96,8 @@ def write_run(out, cfg, result, traj, comparison_rows, robot, figures: bool = Tr
         written.append("config.toml")
         if figures:
             names = draw.finish()
-            written += names[1:] + names[:1] if animation else names  # the figures, then the animation
+            written += sorted(n for n in names if n != "animation.gif")  # the figures in file order,
+            written += [n for n in names if n == "animation.gif"]  # then the animation
     return written
 
 
