@@ -216,3 +216,27 @@ def test_one_status_vocabulary():
 
     assert STATUS == BATCH_STATUS == ("ok", "diverged", "pose_error", "plant_error")
     assert [failure_status(e) for e in (DivergenceError("x"), PoseError("x"), PlantError("x"))] == list(STATUS[1:])
+
+
+def test_a_block_that_stops_leaves_the_noise_generator_as_step_by_step():
+    """Simulation.run draws a block's noise at once (stepper._predraw); when a step raises, the generator
+    is left as if every step had drawn its own: the failing step's draw included."""
+    from mecanum import KinematicPlant, PoseError, ReferenceController, Robot, Simulation
+    from mecanum.config import config_from_dict
+    from mecanum.sim.build import build_trajectory
+
+    traj = build_trajectory(config_from_dict({"trajectory": {"path": "circle"}}))
+
+    def sim():
+        return Simulation(traj, ReferenceController(), KinematicPlant(), Robot(), noise=(0.02, 0.0),
+                          max_pose_jump=0.0, fused=False)
+    a = sim()
+    with pytest.raises(PoseError) as one:
+        a.run(seed=5)
+    b = sim()
+    b.reset(5)
+    with pytest.raises(PoseError) as other:
+        while True:
+            b.step()  # one step at a time: each draws its own noise
+    assert one.value.step == other.value.step >= 1  # inside a pre-drawn block (it starts at step 0)
+    assert a.rng.bit_generator.state == b.rng.bit_generator.state

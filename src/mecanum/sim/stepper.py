@@ -87,6 +87,7 @@ def advance(sim, n: int) -> list:
     nxt = k = sim.k
     pose, good, measured = sim.pose, sim._good, sim.measured
     draws, state, first = _predraw(sim, n)
+    used = 0  # of the pre-drawn steps' noise, how many steps have taken theirs
     rows = []
     append = rows.append
     try:
@@ -98,7 +99,11 @@ def advance(sim, n: int) -> list:
                 angles = plant.wheel_angles() if sensor.uses_wheels else None
                 x, y, phi = sensor.measure(pose, angles, dt)
             if noise is not None:
-                z = draws[k - first] if draws is not None else rng.standard_normal(3)
+                if draws is not None:
+                    z = draws[k - first]
+                    used = k - first + 1
+                else:
+                    z = rng.standard_normal(3)
                 x, y, phi = x + sxy * z[0], y + sxy * z[1], wrap_angle_scalar(phi + sphi * z[2])
             measured = (x, y, phi)
             if good is not None and (x - good[0]) * (x - good[0]) + (y - good[1]) * (y - good[1]) <= j2 \
@@ -146,7 +151,7 @@ def advance(sim, n: int) -> list:
             nxt = k + 1
     finally:
         sim.k, sim.pose, sim._good, sim.measured = nxt, pose, good, measured
-        if draws is not None and nxt < first + n:  # stopped early: the generator as if drawn step by step
-            rng.bit_generator.state = state
-            rng.standard_normal((nxt - first, 3))
+        if draws is not None and used < n:  # stopped early: the generator as if drawn step by step (the
+            rng.bit_generator.state = state  # step that raised drew its noise before the pose check)
+            rng.standard_normal((used, 3))
     return rows
