@@ -49,12 +49,14 @@ def test_a_run_starts_without_scipy_optimize():
 
 
 def test_the_package_and_the_command_line_import_lazily():
-    """`import mecanum` and the command line's parser import neither numpy nor importlib.metadata; the
-    public names still resolve, list and stay the same objects."""
-    code = ("import sys, mecanum, mecanum.cli; mecanum.cli.build_parser; "
-            "print(sorted(m for m in ('numpy', 'importlib.metadata') if m in sys.modules))")
+    """`import mecanum` and `import mecanum.cli` import neither numpy nor importlib.metadata, building the
+    parser does not look the version up (its sub-commands' options do import numpy: the plant and timing
+    registries, docs/decisions.md#lazy-package); the public names still resolve, list and stay the same."""
+    code = ("import sys, mecanum, mecanum.cli; heavy = ('numpy', 'importlib.metadata');"
+            "print(sorted(m for m in heavy if m in sys.modules)); mecanum.cli.build_parser();"
+            "print('importlib.metadata' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[]"
+    assert out.split("\n")[:2] == ["[]", "False"]
     import mecanum
     from mecanum.sim.loop import Simulation
     from mecanum.version import __version__
