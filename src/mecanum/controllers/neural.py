@@ -174,7 +174,8 @@ class NeuralController:
         self.out_bound = float(output_bound)
         self.log_columns = ("ur1", "ur2", "ur3", "un1", "un2", "un3", "cost", "guard", *param_names(hidden))
         self.guard_events: list[int] = []
-        self._last: tuple = ()
+        self._last: tuple | None = ()
+        self._raw: tuple = ()  # a fused step's numbers for its log row (log_values)
         self._fp = self._plan = self._fq = None  # the parameter list classified, its plan, its state: fused()
 
     def reset(self, trajectory=None, robot=None) -> None:
@@ -186,7 +187,7 @@ class NeuralController:
 
     def fused(self, p):
         """How :meth:`command` steps from the parameter list ``p``: (kernel, supervisor, schedule, gains,
-        bounds) with the :mod:`~mecanum.controllers.nn_fused` kernel that is exact for these settings (the
+        bounds, symmetric) with the :mod:`~mecanum.controllers.nn_fused` kernel that is exact for these settings (the
         symmetric one when ``p`` is symmetric; its state in ``_fq``), or None for the general code. Kept
         (``_fp``, ``_plan``) until ``net.params`` is another list."""
         self._fp, self._plan = p, None
@@ -195,7 +196,7 @@ class NeuralController:
             q = nn_fused.symmetric(p)
             self._fq = p if q is None else q
             self._plan = (nn_fused.kernel_full if q is None else nn_fused.kernel_sym, sup, sup.schedule,
-                          nn_fused.gains(sup.schedule), *nn_fused.bounds(self.out_bound, self.bound))
+                          nn_fused.gains(sup.schedule), *nn_fused.bounds(self.out_bound, self.bound), q is not None)
         return self._plan
 
     def _ok(self, u, p) -> bool:
@@ -246,15 +247,14 @@ class NeuralController:
                                               omd, plan[4], plan[5])
         if not ok:
             return self._command(k, t, pose, ref)
-        if kern is nn_fused.kernel_sym:
+        if plan[6]:  # the symmetric kernel: its 10 values as the 24 parameters (nn_fused.expand)
             wa, wb, wc, cc, va, vb, vc, d0, d1, d2 = st
-            new = [wa, wb, wc, wa, wb, wc, wa, wb, wc, cc, cc, cc, va, va, va, vb, vb, vb, vc, vc, vc, d0, d1, d2]
+            net.params = self._fp = [wa, wb, wc, wa, wb, wc, wa, wb, wc, cc, cc, cc, va, va, va, vb, vb, vb, vc, vc,
+                                     vc, d0, d1, d2]
         else:
-            new = st
-        net.params = self._fp = new
+            net.params = self._fp = st
         self._fq = st
-        s0, s1, s2 = u0 - r0, u1 - r1, u2 - r2  # the cost before the update (network.step3)
-        self._last = (r0, r1, r2, u0, u1, u2, 0.5 * (s0 * s0 + s1 * s1 + s2 * s2), 0, *p)
+        self._last, self._raw = None, (r0, r1, r2, u0, u1, u2, p)  # log_values() builds the row on demand
         return vxd - u0, vyd - u1, omd - u2
 
     def _command(self, k, t, pose, ref):
@@ -285,7 +285,13 @@ class NeuralController:
         return vd - un[0], vyd - un[1], omd - un[2]
 
     def log_values(self) -> tuple:
-        return self._last
+        """The last step's log row (:attr:`log_columns`); after a fused step built here, on first request."""
+        row = self._last
+        if row is None:  # a fused step: u_r, u_n, the cost before the update (network.step3), no guard, before
+            r0, r1, r2, u0, u1, u2, p = self._raw
+            s0, s1, s2 = u0 - r0, u1 - r1, u2 - r2
+            row = self._last = (r0, r1, r2, u0, u1, u2, 0.5 * (s0 * s0 + s1 * s1 + s2 * s2), 0, *p)
+        return row
 
 
 def from_config(cfg, params=None, learning_rate=None, guard=None) -> NeuralController:
