@@ -34,6 +34,24 @@ def test_animation_frames_follow_the_robot(tmp_path):
     assert np.abs(frames[0] - frames[1]).sum() > 0  # the robot moved between first and last frame
 
 
+def test_animation_frames_carry_their_time_stamp(tmp_path):
+    """Each frame shows its time in the axes' top left corner (dark text on the white axes), and the
+    stamp changes with the time: frames 0 and 11 of the circle (robot far away) differ there."""
+    traj = mecanum.make_trajectory(get("circle"), "paper")
+    res = mecanum.simulate(traj, mecanum.ReferenceController())
+    save_animation(res, traj, tmp_path / "a.gif", frames=12)
+    im = Image.open(tmp_path / "a.gif")
+    corners = []
+    for i in (0, 11):
+        im.seek(i)
+        rgb = np.asarray(im.convert("RGB"), dtype=int)
+        h, w, _ = rgb.shape
+        corners.append(rgb[int(0.08 * h):int(0.16 * h), int(0.14 * w):int(0.40 * w)].sum(axis=2))
+    for c in corners:
+        assert (c < 200).sum() > 20  # text pixels
+    assert (corners[0] != corners[1]).sum() > 10  # "t = 0.0 s" against the last time
+
+
 def test_path_figure_written_as_png(tmp_path):
     traj = mecanum.make_trajectory(get("default"), "paper")
     save_path_figure(traj, tmp_path / "p.png")

@@ -305,11 +305,13 @@ def save_animation(res, traj, path, robot=None, frames: int = 100, fps: int = 12
     ``frames`` evenly spaced steps are drawn at ``fps`` frames per second; the body is
     ``length`` x ``width`` metres (the paper's 380 x 260 mm) and the wheels come from
     ``robot``. The static background is drawn once and each frame only redraws the robot
-    (blitting); the frames share one palette, and Pillow (matplotlib's own dependency) writes
-    the GIF atomically.
+    (blitting); Pillow (matplotlib's own dependency) writes each frame's time stamp, in matplotlib's
+    font, onto it (a third of a frame's cost when matplotlib laid out a new text every frame), and
+    the GIF atomically; the frames share one palette.
     """
     from matplotlib.patches import Polygon
-    from PIL import Image
+    from matplotlib.font_manager import FontProperties, findfont
+    from PIL import Image, ImageDraw, ImageFont
 
     from mecanum.io.files import atomic_writer
     from mecanum.model.robot import Robot
@@ -328,7 +330,6 @@ def save_animation(res, traj, path, robot=None, frames: int = 100, fps: int = 12
     ax.legend(loc="upper right", fontsize=7)
     body = Polygon(np.zeros((4, 2)), closed=True, fc="tab:blue", alpha=0.5, ec="k", animated=True)
     wheels = [Polygon(np.zeros((4, 2)), closed=True, fc="k", animated=True) for _ in range(4)]
-    stamp = ax.text(0.02, 0.96, "", transform=ax.transAxes, fontsize=8, va="top", animated=True)
     for p in (body, *wheels):
         ax.add_patch(p)
     wl, wr, rw = robot.wheelbase / 2, robot.track / 2, robot.wheel_radius
@@ -341,6 +342,9 @@ def save_animation(res, traj, path, robot=None, frames: int = 100, fps: int = 12
 
     fig.canvas.draw()
     background = fig.canvas.copy_from_bbox(fig.bbox)
+    font = ImageFont.truetype(findfont(FontProperties()), 8 * fig.dpi / 72)  # 8 pt, as the axes' text
+    sx, sy = ax.transAxes.transform((0.02, 0.96))  # the stamp's top left corner (pixels from the bottom)
+    corner = (round(sx), round(fig.bbox.height - sy))
     images = []
     xs, ys, ph, ts = res["x"], res["y"], res["phi"], res["t"]
     for k in idx:
@@ -351,11 +355,12 @@ def save_animation(res, traj, path, robot=None, frames: int = 100, fps: int = 12
         for w, (px, py) in zip(wheels, ((wl, wr), (wl, -wr), (-wl, wr), (-wl, -wr))):
             w.set_xy(rect(x + c * px - s * py, y + s * px + c * py, phi, rw, 0.02))
         trail.set_data(xs[: k + 1], ys[: k + 1])
-        stamp.set_text(f"t = {ts[k]:.1f} s")
-        for a in (trail, body, *wheels, stamp):
+        for a in (trail, body, *wheels):
             ax.draw_artist(a)
         fig.canvas.blit(fig.bbox)
-        images.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba()), "RGBA").convert("RGB"))  # (a copy)
+        frame = Image.fromarray(np.asarray(fig.canvas.buffer_rgba()), "RGBA").convert("RGB")  # (a copy)
+        ImageDraw.Draw(frame).text(corner, f"t = {ts[k]:.1f} s", fill=(0, 0, 0), font=font, anchor="la")
+        images.append(frame)
     # one 64-colour palette for every frame, from the first and last frames side by side (all the
     # colours the animation uses); frames map to it without dithering (docs/decisions.md#gif-palette)
     ends = np.concatenate([np.asarray(images[0]), np.asarray(images[-1])], axis=1)
