@@ -4,20 +4,68 @@ A library must not touch its user's matplotlib state: nothing here selects a bac
 (``matplotlib.use``), imports :mod:`matplotlib.pyplot` or registers a figure with it, so an
 interactive session's backend and open figures are left exactly as they were, and a figure
 is freed as soon as it goes out of scope (no ``close`` needed).
+
+The canvas' renderer remembers the size of every plain text it measured for the whole process
+(matplotlib's own memo is per renderer, and a figure saved with ``bbox_inches="tight"`` is drawn by
+two renderers, each figure by others again): the same words in the same font at the same dpi are
+measured once. The size is what the Agg renderer computes, so the figures are the same bytes
+(docs/decisions.md#text-metrics).
 """
 
 from __future__ import annotations
 
 __all__ = ["new_figure", "save_figure"]
 
+#: The rcParams a plain text's measured size depends on besides its font properties and the dpi
+#: (``RendererAgg.get_text_width_height_descent``: hinting, kerning, the font family lists that
+#: resolve a generic family).
+_TEXT_RC = ("text.hinting", "text.hinting_factor", "text.kerning_factor", "font.serif", "font.sans-serif",
+            "font.cursive", "font.fantasy", "font.monospace")
+_METRICS_MAX = 4096  # texts remembered (then forgotten all at once)
+_SIZES: dict = {}  # (text, font properties, dpi, _TEXT_RC values): (width, height, descent) in pixels
+_CANVAS: list = []  # the canvas class, made on first use (matplotlib is imported then)
+
+
+def _canvas_class():
+    """A FigureCanvasAgg whose renderer measures each plain text once per process (module docstring)."""
+    if _CANVAS:
+        return _CANVAS[0]
+    from matplotlib import rcParams
+    from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
+
+    sizes = _SIZES
+
+    class Renderer(RendererAgg):
+        def get_text_width_height_descent(self, s, prop, ismath):
+            if ismath:  # mathtext and TeX depend on more settings: measured by matplotlib every time
+                return super().get_text_width_height_descent(s, prop, ismath)
+            rc = tuple(tuple(v) if isinstance(v, list) else v for v in map(rcParams.__getitem__, _TEXT_RC))
+            got = sizes.get((s, prop, self.dpi, rc))
+            if got is None:
+                if len(sizes) >= _METRICS_MAX:
+                    sizes.clear()
+                got = sizes[(s, prop.copy(), self.dpi, rc)] = super().get_text_width_height_descent(s, prop, ismath)
+            return got
+
+    class Canvas(FigureCanvasAgg):
+        _size = None
+
+        def get_renderer(self):  # FigureCanvasAgg.get_renderer with this Renderer
+            w, h = self.get_width_height(physical=True)
+            if self._size != (w, h, self.figure.dpi):
+                self.renderer, self._size = Renderer(w, h, self.figure.dpi), (w, h, self.figure.dpi)
+            return self.renderer
+
+    _CANVAS.append(Canvas)
+    return Canvas
+
 
 def new_figure(nrows: int = 1, ncols: int = 1, *, figsize, dpi: float | None = None, **subplots_kw):
     """``(figure, axes)`` like ``pyplot.subplots``, on a private Agg canvas (so it can also be blitted)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=figsize, dpi=dpi)
-    FigureCanvasAgg(fig)
+    _canvas_class()(fig)
     return fig, fig.subplots(nrows, ncols, **subplots_kw)
 
 

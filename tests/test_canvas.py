@@ -1,0 +1,79 @@
+"""The private Agg canvas: figures on it are the bytes a plain FigureCanvasAgg gives, its text sizes too."""
+
+import io
+
+import matplotlib
+import numpy as np
+import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
+from matplotlib.figure import Figure
+from matplotlib.font_manager import FontProperties
+
+from mecanum.analysis import canvas
+from mecanum.analysis.canvas import new_figure
+
+
+def _draw(fig):
+    t = np.linspace(0, 10, 500)
+    ax = fig.subplots(2, 1)
+    for a, f in zip(ax, (np.sin, np.cos)):
+        a.plot(t, f(t), label=f.__name__)
+        a.set_ylabel("y (m)")
+        a.legend()
+        a.grid(alpha=0.3)
+    ax[1].set_yscale("log")  # mathtext tick labels
+    ax[0].set_title("a title; x: 1..9")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    return buf.getvalue()
+
+
+def test_figure_bytes_are_those_of_a_plain_agg_canvas():
+    plain = Figure(figsize=(6, 5))
+    FigureCanvasAgg(plain)
+    ours, _ = new_figure(figsize=(6, 5))
+    ours.clear()
+    first = _draw(ours)
+    assert first == _draw(plain)
+    again, _ = new_figure(figsize=(6, 5))  # now measured from memory
+    again.clear()
+    assert _draw(again) == first
+
+
+@pytest.mark.parametrize("text", ["0.0", "t (s)", "e_phi (deg)", "", "Ω ≈ 1"])
+@pytest.mark.parametrize("size,dpi", [(8, 80), (10, 110), (6, 300)])
+def test_text_sizes_are_the_agg_renderers(text, size, dpi):
+    fig, _ = new_figure(figsize=(2, 2), dpi=dpi)
+    ours = fig.canvas.get_renderer()
+    assert type(ours) is not RendererAgg and isinstance(ours, RendererAgg)
+    plain = RendererAgg(200, 200, dpi)
+    prop = FontProperties(size=size)
+    for _ in range(2):  # measured, then remembered
+        assert ours.get_text_width_height_descent(text, prop, False) == plain.get_text_width_height_descent(
+            text, prop, False)
+    bold = FontProperties(size=size, weight="bold")  # other properties: another entry
+    assert ours.get_text_width_height_descent(text, bold, False) == plain.get_text_width_height_descent(
+        text, bold, False)
+
+
+def test_text_sizes_follow_the_settings_they_depend_on():
+    fig, _ = new_figure(figsize=(2, 2), dpi=100)
+    ours, plain, prop = fig.canvas.get_renderer(), RendererAgg(200, 200, 100), FontProperties(size=9)
+    default = ours.get_text_width_height_descent("Hinted text", prop, False)
+    for rc in ({"text.hinting": "none"}, {"font.sans-serif": ["DejaVu Sans Mono"]}):  # the same properties
+        with matplotlib.rc_context(rc):
+            want = plain.get_text_width_height_descent("Hinted text", prop, False)
+            assert want != default
+            assert ours.get_text_width_height_descent("Hinted text", prop, False) == want
+    assert ours.get_text_width_height_descent("Hinted text", prop, False) == default
+
+
+def test_the_memo_is_bounded(monkeypatch):
+    monkeypatch.setattr(canvas, "_METRICS_MAX", 5)
+    fig, _ = new_figure(figsize=(2, 2), dpi=100)
+    ours, plain, prop = fig.canvas.get_renderer(), RendererAgg(200, 200, 100), FontProperties(size=9)
+    for i in range(40):
+        s = f"label {i}"
+        assert ours.get_text_width_height_descent(s, prop, False) == plain.get_text_width_height_descent(
+            s, prop, False)
+        assert len(canvas._SIZES) <= 5
