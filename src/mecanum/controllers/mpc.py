@@ -212,6 +212,11 @@ class MPCController:
         raw = getattr(self.prob, "_solver", None)
         self._raw = raw if all(hasattr(raw, a) for a in ("solve", "update_data_vec", "update_data_mat", "info",
                                                            "solution", "warm_start")) else None
+        self._info = raw.info if self._raw is not None else None  # (keeps the solver alive)
+        # the indices as the extension's OSQPInt (int32 unless built with OSQP_USE_LONG): no conversion per call
+        self._ax_idx32 = self._ax_idx.astype(getattr(self.prob, "_itype", self._ax_idx.dtype))
+        self._has_ax = bool(self._ax_idx.size)
+        self._u_slice = slice(3 * H, 3 * H + 3)  # u_0 in z
         self._ok = {1, 2}  # OSQP_SOLVED, OSQP_SOLVED_INACCURATE
         self.builds += 1
 
@@ -223,7 +228,9 @@ class MPCController:
         lateral = bool(np.any(trajectory.vy != 0.0))
         self._build(jac, dt, limit, lateral)  # once per run: every step only updates it (runs stay reproducible)
         self.dt, self.limit, self.jac = dt, limit, jac
-        self._jrows = [tuple(float(v) for v in row) for row in jac]  # plain floats for the per-step check
+        self._jflat = tuple(float(v) for v in jac.ravel())  # J's 4 x 3 entries as floats for the per-step check
+        if len(self._jflat) != 12:  # pragma: no cover - the QP's wheel rows are built for four wheels
+            raise AssertionError(f"the MPC needs a 4 x 3 wheel Jacobian (got {jac.shape})")
         H = self.H
         v = np.concatenate([trajectory.vx, np.full(H, trajectory.vx[-1])])
         vy = np.concatenate([trajectory.vy, np.full(H, trajectory.vy[-1])])
@@ -245,6 +252,11 @@ class MPCController:
         bounds = np.zeros((n, 7 * H))
         bounds[:, 3 * H:] = jq[win].reshape(n, 4 * H)
         self._lo_rows, self._hi_rows = bounds - self._wheel_mask * limit, bounds + self._wheel_mask * limit
+        # step k's data in one tuple (docs/decisions.md#mpc-per-step): dt V_k, dt vy_k, dt W_k as floats and
+        # rows k of A's entries and of l and u; command writes the initial state into l's and u's first three
+        # entries in place (this run's own arrays, zero there until then), so no copy is made per step
+        self._steps = list(zip(self._dv.tolist(), self._dvy.tolist(), self._dw.tolist(), list(ax),
+                               list(self._lo_rows), list(self._hi_rows)))
         self._x = None  # previous primal and dual solution
         self._y = None
         self.fallbacks = 0
@@ -254,10 +266,7 @@ class MPCController:
     def command(self, k, t, pose, ref):
         """Body twist (m/s, m/s, rad/s): q_dR - u_0 of the QP at the measured pose."""
         _, _, e2, e0, e1 = tracking_errors(pose, ref)
-        H = self.H
-        dv, dvy, dw = self._dv[k], self._dvy[k], self._dw[k]
-        ax = self._ax_rows[k]  # [-dt W_j, dt W_j, -dt V_j (, dt vy_j)] for j = 1..H-1
-        lo, hi = self._lo_rows[k].copy(), self._hi_rows[k].copy()
+        dv, dvy, dw, ax, lo, hi = self._steps[k]  # ax: [-dt W_j, dt W_j, -dt V_j (, dt vy_j)], j = 1..H-1
         b0 = e0 + dw * e1  # (I + dt A_0) e_0
         if dvy != 0.0:
             b0 -= dvy * e2
@@ -268,44 +277,42 @@ class MPCController:
         raw = self._raw if self.fast else None
         prob = raw if raw is not None else self.prob
         if raw is not None:
-            raw.update_data_vec(q=None, l=lo, u=hi)
-            if self._ax_idx.size:
-                raw.update_data_mat(P_x=None, P_i=None, A_x=ax, A_i=self._ax_idx)
-        elif self._ax_idx.size:
+            raw.update_data_vec(None, lo, hi)
+            if self._has_ax:
+                raw.update_data_mat(None, None, ax, self._ax_idx32)
+        elif self._has_ax:
             prob.update(Ax=ax, Ax_idx=self._ax_idx, l=lo, u=hi)
         else:
             prob.update(l=lo, u=hi)
         if self._x is not None:  # the previous plan shifted by one stage
-            x, y = self._x, self._y
-            xs, ys = x[self._shift_x], y[self._shift_y]
+            xs, ys = self._x[self._shift_x], self._y[self._shift_y]
             if self.warm:
                 prob.warm_start(xs, ys)
         if raw is not None:
             raw.solve()
-            info, sol = raw.info, raw.solution
+            info = self._info  # the solver's own info struct (read live), not a copy
         else:
             res = self.prob.solve(raise_error=False)
-            info, sol = res.info, res
+            info = res.info
         status = int(info.status_val)
         fallback = 0
-        if status in self._ok:
-            self._x, self._y = np.array(sol.x), np.array(sol.y)
-            u = self._x[3 * H:3 * H + 3]
+        if status in self._ok:  # the extension's solution.x and .y are fresh copies of OSQP's arrays
+            sol = raw.solution if raw is not None else res
+            self._x, self._y = (sol.x, sol.y) if raw is not None else (np.array(sol.x), np.array(sol.y))
+            u0, u1, u2 = self._x[self._u_slice].tolist()
         elif self._x is not None:  # the previous plan's next input; the plan moves on a stage
-            u = xs[3 * H:3 * H + 3]
+            u0, u1, u2 = xs[self._u_slice].tolist()
             self._x, self._y = xs, ys
             fallback = 1
         else:
-            u = np.zeros(3)
+            u0 = u1 = u2 = 0.0
             fallback = 1
         self.fallbacks += fallback
-        vd, vyd, omd = ref[3], ref[4], ref[5]
-        vx, vy, om = vd - float(u[0]), vyd - float(u[1]), omd - float(u[2])
-        peak = 0.0
-        for a, b, c in self._jrows:
-            w = abs(a * vx + b * vy + c * om)
-            if w > peak:
-                peak = w
+        vx, vy, om = ref[3] - u0, ref[4] - u1, ref[5] - u2
+        j00, j01, j02, j10, j11, j12, j20, j21, j22, j30, j31, j32 = self._jflat
+        # max keeps its first argument unless a later one is greater: the largest |wheel| or 0.0 (NaN skipped)
+        peak = max(0.0, abs(j00 * vx + j01 * vy + j02 * om), abs(j10 * vx + j11 * vy + j12 * om),
+                   abs(j20 * vx + j21 * vy + j22 * om), abs(j30 * vx + j31 * vy + j32 * om))
         if peak > self.limit:
             s = self.limit / peak
             vx, vy, om = vx * s, vy * s, om * s
