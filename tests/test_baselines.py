@@ -108,6 +108,31 @@ def test_mpc_fast_path_matches_public_api(osqp, circle):
     assert np.allclose(np.column_stack([ra[c] for c in cols]), np.column_stack([rb[c] for c in cols]), atol=1e-9)
 
 
+def test_mpc_extension_setup_is_the_wrappers(osqp, circle, monkeypatch):
+    """The fast path sets OSQP's extension solver up itself (the wrapper's setup costs ~0.8 ms a run);
+    set up through ``osqp.OSQP().setup`` instead, the same settings and the same run, bit for bit."""
+    from mecanum.controllers import mpc
+
+    a = create("mpc", config_from_dict({}))
+    ra = _run(circle, a)
+    assert a.prob is a._raw is not None  # no wrapper object in the fast path
+
+    wrappers = []
+
+    def via_wrapper(osqp_mod, key, P, A, settings):
+        p = osqp_mod.OSQP()
+        p.setup(P.copy(), np.zeros(P.shape[0]), A.copy(), -np.ones(A.shape[0]), np.ones(A.shape[0]), **settings)
+        wrappers.append(p)
+        return p._solver
+
+    monkeypatch.setattr(mpc, "_extension_solver", via_wrapper)
+    rb = _run(circle, create("mpc", config_from_dict({})))
+    assert ra.data.tobytes() == rb.data.tobytes()
+    ours, theirs = mpc._extension_settings(wrappers[0].ext, a._settings()), wrappers[0].settings
+    fields = [f for f in dir(theirs) if not f.startswith("_")]
+    assert len(fields) > 20 and all(getattr(ours, f) == getattr(theirs, f) for f in fields)
+
+
 def test_mpc_zero_error_gives_feedforward(osqp, circle):
     ctrl = create("mpc", config_from_dict({}))
     ctrl.reset(circle, Robot())

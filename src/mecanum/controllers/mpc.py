@@ -86,8 +86,8 @@ def _csc_position(m, row: int, col: int) -> int:
 
 def _qp_matrices(H: int, q, r, wT: float, jac: np.ndarray, dt: float, lateral: bool):
     """The QP's fixed parts for horizon H, weights q, r, wT, the robot's J, dt and the lateral terms:
-    (P, A with placeholders where the reference enters, the positions of those in A's data, the mask of
-    the wheel rows, the shifted-plan indices of the primal and dual solutions). Built once per key
+    (P, A with placeholders where the reference enters, the positions of those in A's data, the
+    shifted-plan indices of the primal and dual solutions). Built once per key
     (:data:`_PATTERNS`), read only: each run's OSQP is set up from copies of the same numbers."""
     import scipy.sparse as sp
 
@@ -129,13 +129,12 @@ def _qp_matrices(H: int, q, r, wT: float, jac: np.ndarray, dt: float, lateral: b
                 _csc_position(A, 3 * j + 1, c0 + 2)]
         if lateral:
             idx.append(_csc_position(A, 3 * j, c0 + 2))
-    wheel_mask = np.concatenate([np.zeros(3 * H), np.ones(4 * H)])
     # the previous plan shifted by one stage, as indices (one gather per step instead of a concatenation):
     # states e_2..e_H, e_H again; inputs u_1..u_(H-1), u_(H-1) again; the duals alike (4 wheels a stage)
     x, y = np.arange(n), np.arange(7 * H)
     shift_x = np.concatenate([x[3:3 * H], x[3 * H - 3:3 * H], x[3 * H + 3:], x[-3:]])
     shift_y = np.concatenate([y[3:3 * H], y[3 * H - 3:3 * H], y[3 * H + 4:], y[-4:]])
-    parts = (np.asarray(idx, dtype=np.int64), wheel_mask, shift_x, shift_y)
+    parts = (np.asarray(idx, dtype=np.int64), shift_x, shift_y)
     for v in parts:
         v.setflags(write=False)
     return (P, A, *parts)
@@ -143,6 +142,49 @@ def _qp_matrices(H: int, q, r, wT: float, jac: np.ndarray, dt: float, lateral: b
 
 #: :func:`_qp_matrices` by (H, q, r, wT, J, dt, lateral): a bench builds the same QP for every run of a controller.
 _PATTERNS: dict = {}
+
+#: OSQP's default algebra module (found once: ``osqp.default_algebra`` tries to import the absent CUDA and
+#: MKL back ends, ~0.2 ms a call), its int width, and its CSC copies of the :data:`_PATTERNS` matrices.
+_EXT: dict = {}
+_EXT_METHODS = ("solve", "update_data_vec", "update_data_mat", "info", "solution", "warm_start")
+
+
+def _extension_solver(osqp, key, P, A, settings: dict):
+    """OSQP's extension solver for min z'Pz/2 s.t. -1 <= Az <= 1 (q = 0) set up with the arguments
+    ``osqp.OSQP().setup(P, q, A, l, u, **settings)`` hands it: P upper triangular and A with sorted indices as
+    float64 CSC (setup would leave them as they are), OSQP's default settings with ``settings``' fields set
+    (all plain fields: setup sets them the same way); None when this OSQP lacks the parts (then the wrapper)."""
+    if "ext" not in _EXT:
+        find = getattr(getattr(osqp, "interface", None), "default_algebra_module", None)
+        ext = find() if find is not None else None
+        ok = all(hasattr(getattr(ext, "OSQPSolver", None), a) for a in _EXT_METHODS) and \
+            getattr(ext, "OSQP_USE_FLOAT", 1) == 0 and hasattr(osqp.OSQP, "raises_error")
+        _EXT.update(ext=ext if ok else None, long=getattr(ext, "OSQP_USE_LONG", 0) == 1, csc={})
+    ext = _EXT["ext"]
+    if ext is None or not all(hasattr(ext.OSQPSettings, k) for k in settings):
+        return None
+    if key not in _EXT["csc"]:
+        import scipy.sparse as sp
+
+        if not (P.dtype == A.dtype == np.float64 and P.has_sorted_indices and A.has_sorted_indices
+                and sp.tril(P, -1).nnz == 0):  # pragma: no cover - _qp_matrices builds them so
+            raise AssertionError("the MPC's P and A are not as OSQP's setup would pass them")
+        if len(_EXT["csc"]) >= 64:
+            _EXT["csc"].clear()
+        _EXT["csc"][key] = (ext.CSC(P), ext.CSC(A))  # read only: osqp_setup copies the matrices
+    Pc, Ac = _EXT["csc"][key]
+    m, n = A.shape
+    return osqp.OSQP.raises_error(ext.OSQPSolver, Pc, np.zeros(n), Ac, -np.ones(m), np.ones(m), m, n,
+                                  _extension_settings(ext, settings))
+
+
+def _extension_settings(ext, settings: dict):
+    """OSQP's default settings with ``settings``' fields set, as ``OSQP.setup`` makes them (plain fields only)."""
+    st = ext.OSQPSettings()
+    ext.osqp_set_default_settings(st)
+    for name, value in settings.items():
+        setattr(st, name, value)
+    return st
 
 
 class MPCController:
@@ -184,7 +226,7 @@ class MPCController:
         self.default_limit = float(max_wheel_speed)
         self.eps_abs, self.eps_rel, self.max_iter = float(eps_abs), float(eps_rel), int(max_iter)
         self.warm = bool(warm_start)
-        self.fast = True  # False: go through OSQP's public Python API only (for comparison)
+        self.fast = True  # False: go through OSQP's public Python API only (for comparison; read at reset)
         self.prob = None
         self.builds = 0  # how many times the QP was set up: once per run (reset), never per step
         self.fallbacks = 0
@@ -202,19 +244,19 @@ class MPCController:
             if len(_PATTERNS) >= 64:
                 _PATTERNS.clear()
             _PATTERNS[key] = _qp_matrices(self.H, self.q, self.r, self.wT, jac, dt, lateral)
-        P, A, self._ax_idx, self._wheel_mask, self._shift_x, self._shift_y = _PATTERNS[key]
+        P, A, self._ax_idx, self._shift_x, self._shift_y = _PATTERNS[key]
         H, n = self.H, 6 * self.H
-        self.prob = self.osqp.OSQP()
-        self.prob.setup(P.copy(), np.zeros(n), A.copy(), -np.ones(7 * H), np.ones(7 * H), **self._settings())
-        # OSQP's Python wrapper spends ~30 us per step building result namespaces and
-        # caches for derivatives; its extension object does the same work without them
-        # (docs/decisions.md#mpc-fast-path). Used when present, the public API otherwise.
-        raw = getattr(self.prob, "_solver", None)
-        self._raw = raw if all(hasattr(raw, a) for a in ("solve", "update_data_vec", "update_data_mat", "info",
-                                                           "solution", "warm_start")) else None
-        self._info = raw.info if self._raw is not None else None  # (keeps the solver alive)
+        # OSQP's Python wrapper spends ~30 us per step building result namespaces and caches for
+        # derivatives, and ~0.8 ms per setup; its extension's solver does the same work without them
+        # (docs/decisions.md#mpc-fast-path): set up directly when ``fast``, the public API otherwise.
+        self.prob = raw = _extension_solver(self.osqp, key, P, A, self._settings()) if self.fast else None
+        if raw is None:
+            self.prob = self.osqp.OSQP()
+            self.prob.setup(P.copy(), np.zeros(n), A.copy(), -np.ones(7 * H), np.ones(7 * H), **self._settings())
+        self._raw = raw
+        self._info = raw.info if raw is not None else None  # the solver's live info struct (keeps it alive)
         # the indices as the extension's OSQPInt (int32 unless built with OSQP_USE_LONG): no conversion per call
-        self._ax_idx32 = self._ax_idx.astype(getattr(self.prob, "_itype", self._ax_idx.dtype))
+        self._ax_idx32 = self._ax_idx.astype(np.int64 if _EXT.get("long") else np.int32)
         self._has_ax = bool(self._ax_idx.size)
         self._u_slice = slice(3 * H, 3 * H + 3)  # u_0 in z
         self._ok = {1, 2}  # OSQP_SOLVED, OSQP_SOLVED_INACCURATE
@@ -249,14 +291,13 @@ class MPCController:
         jq = v[:, None] * jac[:, 0] + w[:, None] * jac[:, 2]  # J q_dR at every sample, (N+1+H, 4)
         if lateral:
             jq = jq + vy[:, None] * jac[:, 1]
-        bounds = np.zeros((n, 7 * H))
-        bounds[:, 3 * H:] = jq[win].reshape(n, 4 * H)
-        self._lo_rows, self._hi_rows = bounds - self._wheel_mask * limit, bounds + self._wheel_mask * limit
-        # step k's data in one tuple (docs/decisions.md#mpc-per-step): dt V_k, dt vy_k, dt W_k as floats and
-        # rows k of A's entries and of l and u; command writes the initial state into l's and u's first three
-        # entries in place (this run's own arrays, zero there until then), so no copy is made per step
-        self._steps = list(zip(self._dv.tolist(), self._dvy.tolist(), self._dw.tolist(), list(ax),
-                               list(self._lo_rows), list(self._hi_rows)))
+        jq = jq[win].reshape(n, 4 * H)  # the wheel rows' J q_dR, stage by stage
+        self._lo_rows, self._hi_rows = np.zeros((n, 7 * H)), np.zeros((n, 7 * H))  # the equality rows 0
+        self._lo_rows[:, 3 * H:] = jq - limit
+        self._hi_rows[:, 3 * H:] = jq + limit
+        # step k's dt V_k, dt vy_k, dt W_k as floats (docs/decisions.md#mpc-per-step); command writes the
+        # initial state into rows k of l and u in place (this run's own arrays, zero there until then)
+        self._dv_k, self._dvy_k, self._dw_k = self._dv.tolist(), self._dvy.tolist(), self._dw.tolist()
         self._x = None  # previous primal and dual solution
         self._y = None
         self.fallbacks = 0
@@ -266,7 +307,9 @@ class MPCController:
     def command(self, k, t, pose, ref):
         """Body twist (m/s, m/s, rad/s): q_dR - u_0 of the QP at the measured pose."""
         _, _, e2, e0, e1 = tracking_errors(pose, ref)
-        dv, dvy, dw, ax, lo, hi = self._steps[k]  # ax: [-dt W_j, dt W_j, -dt V_j (, dt vy_j)], j = 1..H-1
+        dv, dvy, dw = self._dv_k[k], self._dvy_k[k], self._dw_k[k]
+        ax = self._ax_rows[k]  # [-dt W_j, dt W_j, -dt V_j (, dt vy_j)] for j = 1..H-1
+        lo, hi = self._lo_rows[k], self._hi_rows[k]  # views: their first three entries are set here
         b0 = e0 + dw * e1  # (I + dt A_0) e_0
         if dvy != 0.0:
             b0 -= dvy * e2
@@ -274,7 +317,7 @@ class MPCController:
         lo[0] = hi[0] = b0
         lo[1] = hi[1] = b1
         lo[2] = hi[2] = e2
-        raw = self._raw if self.fast else None
+        raw = self._raw  # None: through the wrapper, self.prob
         prob = raw if raw is not None else self.prob
         if raw is not None:
             raw.update_data_vec(None, lo, hi)
