@@ -12,7 +12,7 @@ from math import cos, fmod, sin
 
 import numpy as np
 
-from mecanum.model.geometry import integrate_twist_rows, integrate_twist_scalar
+from mecanum.model.geometry import integrate_twist_rows
 from mecanum.model.robot import Robot
 
 __all__ = ["KinematicPlant", "kinematic_step_rows"]
@@ -91,12 +91,18 @@ class KinematicPlant:
         return (0.25 * (s0 + s1 + s2 + s3), 0.25 * (-s0 + s1 + s2 - s3), 0.25 * (-s0 + s1 - s2 + s3) / lev)
 
     def step(self, wheels, dt):
-        """Hold ``wheels`` (rad/s) for dt seconds; return the new pose."""
+        """Hold ``wheels`` (rad/s) for dt seconds; return the new pose.
+
+        The arithmetic of :meth:`_twist` and of ``integrate_twist_scalar`` is written out on locals here and
+        in :meth:`_lagged` (no call, no tuple per (sub-)step; ``-s0 + s1`` as ``s1 - s0``, the same IEEE
+        operation, once for vy and omega; omega * dt once for the turn and the heading): the same operations
+        in the same order, tested bit for bit against those functions (tests/test_plant_copies.py)."""
         x, y, phi = self.pose
-        while self._next_push < len(self.pushes) and self.pushes[self._next_push][0] <= self.t + 1e-12:
-            _, dx, dy = self.pushes[self._next_push]
-            x, y = x + dx, y + dy
-            self._next_push += 1
+        if self.pushes:
+            while self._next_push < len(self.pushes) and self.pushes[self._next_push][0] <= self.t + 1e-12:
+                _, dx, dy = self.pushes[self._next_push]
+                x, y = x + dx, y + dy
+                self._next_push += 1
         if self.lag_tau <= 0.0:
             self._w = w = tuple(wheels)
             w0, w1, w2, w3 = w
@@ -105,10 +111,36 @@ class KinematicPlant:
             th[1] += w1 * dt
             th[2] += w2 * dt
             th[3] += w3 * dt
-            r0, r1, r2, r3 = self.radii  # _twist, written out
-            s0, s1, s2, s3 = w0 * r0, w1 * r1, w2 * r2, w3 * r3
-            x, y, phi = integrate_twist_scalar(x, y, phi, 0.25 * (s0 + s1 + s2 + s3), 0.25 * (-s0 + s1 + s2 - s3),
-                                               0.25 * (-s0 + s1 - s2 + s3) / self.robot.lever, dt, self.exact)
+            r0, r1, r2, r3 = self.radii
+            s0 = w0 * r0
+            s1 = w1 * r1
+            s2 = w2 * r2
+            s3 = w3 * r3
+            d = s1 - s0
+            vx = 0.25 * (s0 + s1 + s2 + s3)
+            vy = 0.25 * (d + s2 - s3)
+            g = 0.25 * (d - s2 + s3) / self.robot.lever * dt  # (omega) * dt
+            if self.exact:
+                if -1e-6 < g < 1e-6:
+                    a = 1.0 - g * g / 6.0
+                    b = g / 2.0 - g * g * g / 24.0
+                else:
+                    a = sin(g) / g
+                    b = (1.0 - cos(g)) / g
+                dxr = (a * vx - b * vy) * dt
+                dyr = (b * vx + a * vy) * dt
+            else:
+                dxr = vx * dt
+                dyr = vy * dt
+            c = cos(phi)
+            s = sin(phi)
+            p = fmod(phi + g + _PI, _TWO_PI)
+            if p < 0.0:
+                p += _TWO_PI
+            p -= _PI
+            if p <= -_PI:
+                p += _TWO_PI
+            x, y, phi = x + c * dxr - s * dyr, y + s * dxr + c * dyr, p
         else:
             x, y, phi = self._lagged(x, y, phi, wheels, dt)
         self.t += dt
@@ -118,39 +150,62 @@ class KinematicPlant:
     def _lagged(self, x, y, phi, wheels, dt):
         """The lagged wheels over one step in ``substeps`` pose sub-steps (exact first-order wheel
         response, mid-point wheel speeds per sub-step); updates the wheel state, returns the pose.
-        The arithmetic of :meth:`_twist` and of ``integrate_twist_scalar`` written out on locals: no
-        tuples built, no call per sub-step (the same operations in the same order: the same numbers)."""
+        (Written out as :meth:`step`'s ideal-wheel case is; one statement per value, no tuples.)"""
         exact = self.exact
-        h = dt / self.substeps
+        n = self.substeps
+        h = dt / n
         decay = math.exp(-h / self.lag_tau)
         r0, r1, r2, r3 = self.radii
         lev = self.robot.lever
         c0, c1, c2, c3 = wheels
         w0, w1, w2, w3 = self._w
         t0, t1, t2, t3 = self._theta
-        for _ in range(self.substeps):
-            n0, n1, n2, n3 = (c0 + (w0 - c0) * decay, c1 + (w1 - c1) * decay, c2 + (w2 - c2) * decay,
-                              c3 + (w3 - c3) * decay)
-            m0, m1, m2, m3 = 0.5 * (w0 + n0), 0.5 * (w1 + n1), 0.5 * (w2 + n2), 0.5 * (w3 + n3)
-            t0, t1, t2, t3 = t0 + m0 * h, t1 + m1 * h, t2 + m2 * h, t3 + m3 * h
-            s0, s1, s2, s3 = m0 * r0, m1 * r1, m2 * r2, m3 * r3
-            vx, vy, om = 0.25 * (s0 + s1 + s2 + s3), 0.25 * (-s0 + s1 + s2 - s3), 0.25 * (-s0 + s1 - s2 + s3) / lev
-            if exact:  # integrate_twist_scalar(x, y, phi, vx, vy, om, h, exact), written out
-                g = om * h
+        for _ in range(n):
+            n0 = c0 + (w0 - c0) * decay
+            n1 = c1 + (w1 - c1) * decay
+            n2 = c2 + (w2 - c2) * decay
+            n3 = c3 + (w3 - c3) * decay
+            m0 = 0.5 * (w0 + n0)
+            m1 = 0.5 * (w1 + n1)
+            m2 = 0.5 * (w2 + n2)
+            m3 = 0.5 * (w3 + n3)
+            t0 += m0 * h
+            t1 += m1 * h
+            t2 += m2 * h
+            t3 += m3 * h
+            s0 = m0 * r0
+            s1 = m1 * r1
+            s2 = m2 * r2
+            s3 = m3 * r3
+            d = s1 - s0
+            vx = 0.25 * (s0 + s1 + s2 + s3)
+            vy = 0.25 * (d + s2 - s3)
+            g = 0.25 * (d - s2 + s3) / lev * h  # (omega) * h
+            if exact:
                 if -1e-6 < g < 1e-6:
-                    a, b = 1.0 - g * g / 6.0, g / 2.0 - g * g * g / 24.0
+                    a = 1.0 - g * g / 6.0
+                    b = g / 2.0 - g * g * g / 24.0
                 else:
-                    a, b = sin(g) / g, (1.0 - cos(g)) / g
-                dxr, dyr = (a * vx - b * vy) * h, (b * vx + a * vy) * h
+                    a = sin(g) / g
+                    b = (1.0 - cos(g)) / g
+                dxr = (a * vx - b * vy) * h
+                dyr = (b * vx + a * vy) * h
             else:
-                dxr, dyr = vx * h, vy * h
-            c, s = cos(phi), sin(phi)
-            p = fmod(phi + om * h + _PI, _TWO_PI)
+                dxr = vx * h
+                dyr = vy * h
+            c = cos(phi)
+            s = sin(phi)
+            p = fmod(phi + g + _PI, _TWO_PI)
             if p < 0.0:
                 p += _TWO_PI
             p -= _PI
-            x, y, phi = x + c * dxr - s * dyr, y + s * dxr + c * dyr, (p + _TWO_PI if p <= -_PI else p)
-            w0, w1, w2, w3 = n0, n1, n2, n3
+            if p <= -_PI:
+                p += _TWO_PI
+            x, y, phi = x + c * dxr - s * dyr, y + s * dxr + c * dyr, p
+            w0 = n0
+            w1 = n1
+            w2 = n2
+            w3 = n3
         self._w = (w0, w1, w2, w3)
         self._theta = [t0, t1, t2, t3]
         return x, y, phi

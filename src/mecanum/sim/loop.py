@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import csv
 import math
+import struct
 from dataclasses import dataclass
 
 import numpy as np
@@ -131,6 +132,17 @@ class Result:
 #: What became of a rollout, one vocabulary for every loop and report: finished, network diverged
 #: (guard "stop"), measured pose non-finite or jumped (on_bad_pose "stop"), plant failed.
 STATUS = ("ok", "diverged", "pose_error", "plant_error")
+
+
+def stack_flat(flat: list, n: int, width: int) -> np.ndarray:
+    """The (n, width) array of n log rows given row after row in ``flat`` (:func:`mecanum.sim.stepper.advance`'s
+    list); a ValueError when a part's log values are not one per name of its ``log_columns``."""
+    if len(flat) != n * width:
+        raise ValueError(f"simulation: the log has {len(flat)} values for {n} steps of {width} columns: the "
+                         "controller's and the plant's log_values() must give one value per name of their log_columns")
+    buf = bytearray(8 * n * width)  # packed as C doubles by struct: twice as fast as np.fromiter, the same doubles
+    struct.pack_into(f"{n * width}d", buf, 0, *flat)
+    return np.frombuffer(buf).reshape(n, width)
 
 
 def failure_status(exc: BaseException) -> str:
@@ -265,7 +277,7 @@ class Simulation:
     def step(self):
         """One control step; returns (log row as a tuple, new true pose). (The step's code is
         :func:`mecanum.sim.stepper.advance`, which :meth:`run` also uses for blocks of steps.)"""
-        return advance(self, 1)[0], self.pose
+        return tuple(advance(self, 1)), self.pose
 
     def run(self, seed: int = 0, cancel=None) -> Result:
         """Reset with ``seed`` and run every control step; return the :class:`Result`.
@@ -275,7 +287,7 @@ class Simulation:
         Raises DivergenceError (network guard), PoseError (non-finite measurement) or
         PlantError (physics divergence), each naming the step.
         """
-        from mecanum.sim.fused import plan, stack_rows
+        from mecanum.sim.fused import plan
 
         self.reset(seed)
         cols = BASE_COLUMNS + tuple(self.controller.log_columns) + tuple(getattr(self.plant, "log_columns", ()))
@@ -287,11 +299,11 @@ class Simulation:
 
         loop = plan(self) if self.fused else None
         if loop is None:
-            rows = []
+            flat: list[float] = []  # the rows' values, row after row
             for k0 in range(0, n, CANCEL_EVERY):  # the steps in blocks: one look at ``cancel`` per block
                 look(k0)
-                rows += advance(self, min(CANCEL_EVERY, n - k0))
-            data = stack_rows(rows)
+                advance(self, min(CANCEL_EVERY, n - k0), flat)
+            data = stack_flat(flat, n, len(cols))
         else:
             data = loop.assemble(cols, *loop.run(self.step, look, CANCEL_EVERY))
         info = {"controller": getattr(self.controller, "name", type(self.controller).__name__),

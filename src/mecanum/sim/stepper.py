@@ -70,8 +70,10 @@ def _predraw(sim, n: int):
     return sim.rng.standard_normal((n, 3)).tolist(), state, sim.k
 
 
-def advance(sim, n: int) -> list:
-    """Take the next ``n`` control steps of ``sim`` (a Simulation, reset); return their log rows (tuples).
+def advance(sim, n: int, out: list | None = None) -> list:
+    """Take the next ``n`` control steps of ``sim`` (a Simulation, reset); append their log rows' values to
+    ``out`` (a new list when None), row after row, and return it (a flat list: ``np.fromiter`` reads it
+    without a per-row iterator).
 
     The simulation's state (step, true pose, last measured pose, last good position) is written back
     when it returns or raises (PoseError, DivergenceError, PlantError, ...), as after the steps done.
@@ -85,11 +87,13 @@ def advance(sim, n: int) -> list:
     timed, ns, stamp = sim.time_controller, sim._ns.append, time.perf_counter_ns
     ik, lever, inv_r, wmax = _wheels(robot)
     nxt = k = sim.k
-    pose, good, measured = sim.pose, sim._good, sim.measured
+    pose, measured = sim.pose, sim.measured
+    seen = sim._good is not None  # a good position so far: (gx, gy), the last one (the tuple built at the end)
+    gx, gy = sim._good if seen else (0.0, 0.0)
     draws, state, first = _predraw(sim, n)
     used = 0  # of the pre-drawn steps' noise, how many steps have taken theirs
-    rows = []
-    append = rows.append
+    flat = [] if out is None else out
+    ext = flat.extend
     try:
         for k in range(nxt, nxt + n):
             t = k * dt
@@ -106,13 +110,13 @@ def advance(sim, n: int) -> list:
                     z = rng.standard_normal(3)
                 x, y, phi = x + sxy * z[0], y + sxy * z[1], wrap_angle_scalar(phi + sphi * z[2])
             measured = (x, y, phi)
-            if good is not None and (x - good[0]) * (x - good[0]) + (y - good[1]) * (y - good[1]) <= j2 \
-                    and phi - phi == 0.0:  # (finite and not jumped: pose_problem's tests, without the call)
-                problem = None
+            if seen and (x - gx) * (x - gx) + (y - gy) * (y - gy) <= j2 and phi - phi == 0.0:
+                problem = None  # (finite and not jumped: pose_problem's tests, without the call)
             else:
-                problem = pose_problem(x, y, phi, good, j2, motion)
+                problem = pose_problem(x, y, phi, (gx, gy) if seen else None, j2, motion)
             if problem is None:
-                good = (x, y)
+                seen = True
+                gx, gy = x, y
                 if timed:  # 2. the command
                     t0 = stamp()
                     vx, vy, om = command(k, t, measured, ref)
@@ -144,14 +148,15 @@ def advance(sim, n: int) -> list:
             if eph <= -_PI:
                 eph += _TWO_PI
             c, s = cos(phi), sin(phi)
-            append((t, x, y, phi, ref[0], ref[1], ref[2], speeds[k], ref[5], ref[3], ref[4], ex, ey, eph,
-                    c * ex + s * ey, -s * ex + c * ey, eph, vx, vy, om, *w, fault, *measured, *ctl_vals,
-                    *plant_log()))
+            ext((t, x, y, phi, ref[0], ref[1], ref[2], speeds[k], ref[5], ref[3], ref[4], ex, ey, eph,
+                 c * ex + s * ey, -s * ex + c * ey, eph, vx, vy, om, *w, fault, *measured, *ctl_vals,
+                 *plant_log()))
             pose = plant_step(w, dt)  # 5. the plant
             nxt = k + 1
     finally:
-        sim.k, sim.pose, sim._good, sim.measured = nxt, pose, good, measured
+        sim.k, sim.pose, sim.measured = nxt, pose, measured
+        sim._good = (gx, gy) if seen else None
         if draws is not None and used < n:  # stopped early: the generator as if drawn step by step (the
             rng.bit_generator.state = state  # step that raised drew its noise before the pose check)
             rng.standard_normal((used, 3))
-    return rows
+    return flat

@@ -1,0 +1,108 @@
+"""The general loop's written-out copies against the functions they copy, bit for bit.
+
+``KinematicPlant.step`` and ``_lagged`` do ``_twist``'s and ``integrate_twist_scalar``'s arithmetic
+on locals (docs/decisions.md#general-step-loop); :func:`_reference_step` is the plant's step as it
+was written with those calls. ``stack_flat`` packs the log with ``struct`` instead of numpy.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+
+import numpy as np
+import pytest
+
+from mecanum.model.geometry import integrate_twist_scalar
+from mecanum.model.robot import Robot
+from mecanum.plants.kinematic import KinematicPlant
+from mecanum.sim.loop import stack_flat
+
+
+def _bits(values) -> list:
+    return [struct.pack("<d", float(v)) for v in values]
+
+
+def _reference_step(plant: KinematicPlant, wheels, dt: float):
+    """KinematicPlant.step written with its calls: ``_twist`` and ``integrate_twist_scalar`` per (sub-)step."""
+    x, y, phi = plant.pose
+    while plant._next_push < len(plant.pushes) and plant.pushes[plant._next_push][0] <= plant.t + 1e-12:
+        _, dx, dy = plant.pushes[plant._next_push]
+        x, y = x + dx, y + dy
+        plant._next_push += 1
+    if plant.lag_tau <= 0.0:
+        plant._w = tuple(wheels)
+        for i in range(4):
+            plant._theta[i] += plant._w[i] * dt
+        x, y, phi = integrate_twist_scalar(x, y, phi, *plant._twist(plant._w), dt, plant.exact)
+    else:
+        h = dt / plant.substeps
+        a = math.exp(-h / plant.lag_tau)
+        w = plant._w
+        for _ in range(plant.substeps):
+            w_new = tuple(c + (wi - c) * a for wi, c in zip(w, wheels))
+            mid = tuple(0.5 * (p + q) for p, q in zip(w, w_new))
+            plant._theta = [t + m * h for t, m in zip(plant._theta, mid)]
+            x, y, phi = integrate_twist_scalar(x, y, phi, *plant._twist(mid), h, plant.exact)
+            w = w_new
+        plant._w = w
+    plant.t += dt
+    plant.pose = (x, y, phi)
+    return plant.pose
+
+
+def _wheel_draws(rng, n: int) -> list:
+    """Wheel speeds (rad/s) of every kind the copies branch on: random, a turn under the series' 1e-6,
+    no turn (equal wheels), zeros and signed zeros, large turns (the heading wraps), and one at a time."""
+    out = []
+    for i in range(n):
+        kind = i % 6
+        if kind == 0:
+            w = rng.normal(0.0, 15.0, 4)
+        elif kind == 1:
+            v = rng.normal(0.0, 10.0)
+            e = rng.normal(0.0, 1e-4)
+            w = np.array([v - e, v + e, v - e, v + e])  # omega * dt around 1e-6 and below
+        elif kind == 2:
+            w = np.full(4, rng.normal(0.0, 10.0))
+        elif kind == 3:
+            w = np.array([0.0, -0.0, 0.0, -0.0]) if rng.random() < 0.5 else np.zeros(4)
+        elif kind == 4:
+            w = np.array([-1.0, 1.0, -1.0, 1.0]) * rng.uniform(50.0, 400.0)  # spin: the heading wraps
+        else:
+            w = np.zeros(4)
+            w[rng.integers(4)] = rng.normal(0.0, 20.0)
+        out.append(tuple(float(v) for v in w))
+    return out
+
+
+@pytest.mark.parametrize("integrator", ["exact", "euler"])
+@pytest.mark.parametrize("lag_tau", [0.0, 0.05, 0.3])
+@pytest.mark.parametrize("radii", [None, (0.0309, 0.03, 0.0309, 0.03)])
+def test_plant_step_is_its_calls_bit_for_bit(integrator, lag_tau, radii):
+    rng = np.random.default_rng([len(integrator), int(lag_tau * 100), radii is None])
+    pushes = [(0.05, 0.01, -0.02), (0.3, -0.05, 0.0)]
+    for start in [(0.0, 0.0, 0.0), (1.5, -2.0, math.pi), (0.2, 0.1, -math.pi + 1e-9), (0.0, 0.0, 3.14159)]:
+        fast, slow = (KinematicPlant(Robot(), integrator, radii, lag_tau, pushes) for _ in range(2))
+        fast.reset(start)
+        slow.reset(start)
+        for wheels in _wheel_draws(rng, 120):
+            dt = 0.01 if rng.random() < 0.8 else float(rng.uniform(1e-4, 0.05))
+            got, want = fast.step(wheels, dt), _reference_step(slow, wheels, dt)
+            assert _bits(got) == _bits(want)
+            assert _bits(fast.log_values()) == _bits(slow.log_values())
+            assert _bits(fast.wheel_angles()) == _bits(slow.wheel_angles())
+            assert fast._next_push == slow._next_push and fast.t == slow.t
+
+
+def test_stack_flat_is_numpys_array_of_the_rows():
+    rng = np.random.default_rng(3)
+    rows = [tuple(rng.normal(0.0, 10.0 ** rng.integers(-300, 300), 7).tolist()) for _ in range(50)]
+    rows.append((0.0, -0.0, math.inf, -math.inf, math.nan, 5e-324, -2.2250738585072014e-308))
+    rows.append((1, True, np.float64(0.1), np.float32(0.1), np.float64(-0.0), 2**60, -3))
+    flat = [v for r in rows for v in r]
+    got, want = stack_flat(flat, len(rows), 7), np.array(rows, dtype=float)
+    assert got.shape == want.shape and got.dtype == want.dtype and got.flags.writeable
+    assert got.tobytes() == want.tobytes()
+    with pytest.raises(ValueError, match="one value per name of their log_columns"):
+        stack_flat(flat[:-1], len(rows), 7)
