@@ -4,10 +4,11 @@
 pose, the controller's command, timed when asked, the saturated inverse kinematics, the log row, the
 plant's step), written once as a loop over steps on local variables: attribute look-ups, the pose
 check's call and the robot's IK call are done once per call of :func:`advance` instead of once per step
-(docs/decisions.md#general-step-loop). ``Simulation.step`` is ``advance(sim, 1)``; ``Simulation.run``
+(docs/decisions.md#general-step-loop). ``Simulation.step`` is ``tuple(advance(sim, 1))``; ``Simulation.run``
 (where the fused loop does not apply, e.g. the bench, which times every command) advances a block of
-:data:`~mecanum.sim.loop.CANCEL_EVERY` steps per call. The operations and their order are the step's,
-so the numbers are the same bit for bit.
+:data:`~mecanum.sim.loop.CANCEL_EVERY` steps per call into one flat list of the rows' values
+(:func:`~mecanum.sim.loop.stack_flat` packs it). The operations and their order are the step's, so the
+numbers are the same bit for bit.
 """
 
 from __future__ import annotations
@@ -70,24 +71,24 @@ def _predraw(sim, n: int):
     return sim.rng.standard_normal((n, 3)).tolist(), state, sim.k
 
 
+def _parts(sim) -> tuple:
+    """What :func:`advance` reads of ``sim`` once per call (see its first line)."""
+    ctl, plant, noise = sim.controller, sim.plant, sim.noise
+    sensor = None if type(sim.sensor) is TruthSensor else sim.sensor  # (its measure returns the true pose)
+    return (ctl, plant, sim.rng, sensor, sim._refs, sim._speeds, sim.trajectory.dt, ctl.command, ctl.log_values,
+            plant.log_values, plant.step, noise, sim.hold_on_bad_pose, sim.max_jump2, sim.motion,
+            *(noise if noise is not None else (0.0, 0.0)), sim.time_controller, sim._ns.append, time.perf_counter_ns,
+            *_wheels(sim.robot))
+
+
 def advance(sim, n: int, out: list | None = None) -> list:
     """Take the next ``n`` control steps of ``sim`` (a Simulation, reset); append their log rows' values to
-    ``out`` (a new list when None), row after row, and return it (a flat list: ``np.fromiter`` reads it
-    without a per-row iterator).
-
+    ``out`` (a new list when None), row after row, and return it (flat: ``struct`` packs it in one call).
     The simulation's state (step, true pose, last measured pose, last good position) is written back
-    when it returns or raises (PoseError, DivergenceError, PlantError, ...), as after the steps done.
-    """
-    ctl, plant, robot, rng = sim.controller, sim.plant, sim.robot, sim.rng
-    sensor = None if type(sim.sensor) is TruthSensor else sim.sensor  # (its measure returns the true pose)
-    refs, speeds, dt = sim._refs, sim._speeds, sim.trajectory.dt
-    command, ctl_log, plant_log, plant_step = ctl.command, ctl.log_values, plant.log_values, plant.step
-    noise, hold, j2, motion = sim.noise, sim.hold_on_bad_pose, sim.max_jump2, sim.motion
-    sxy, sphi = noise if noise is not None else (0.0, 0.0)
-    timed, ns, stamp = sim.time_controller, sim._ns.append, time.perf_counter_ns
-    ik, lever, inv_r, wmax = _wheels(robot)
-    nxt = k = sim.k
-    pose, measured = sim.pose, sim.measured
+    when it returns or raises (PoseError, DivergenceError, PlantError, ...), as after the steps done."""
+    (ctl, plant, rng, sensor, refs, speeds, dt, command, ctl_log, plant_log, plant_step, noise, hold, j2, motion,
+     sxy, sphi, timed, ns, stamp, ik, lever, inv_r, wmax) = _parts(sim)
+    nxt, pose, measured = sim.k, sim.pose, sim.measured
     seen = sim._good is not None  # a good position so far: (gx, gy), the last one (the tuple built at the end)
     gx, gy = sim._good if seen else (0.0, 0.0)
     draws, state, first = _predraw(sim, n)
