@@ -2,7 +2,8 @@
 
 ``KinematicPlant.step`` and ``_lagged`` do ``_twist``'s and ``integrate_twist_scalar``'s arithmetic
 on locals (docs/decisions.md#general-step-loop); :func:`_reference_step` is the plant's step as it
-was written with those calls. ``stack_flat`` packs the log with ``struct`` instead of numpy.
+was written with those calls. ``stack_flat`` packs the log with ``struct`` instead of numpy;
+``tracking_errors`` does ``wrap_angle_scalar``'s operations inline.
 """
 
 from __future__ import annotations
@@ -106,3 +107,28 @@ def test_stack_flat_is_numpys_array_of_the_rows():
     assert got.tobytes() == want.tobytes()
     with pytest.raises(ValueError, match="one value per name of their log_columns"):
         stack_flat(flat[:-1], len(rows), 7)
+
+
+def test_tracking_errors_wrap_is_wrap_angle_scalar():
+    from mecanum.controllers.reference import tracking_errors
+    from mecanum.model.geometry import wrap_angle_scalar
+
+    rng = np.random.default_rng(5)
+    pi = math.pi
+    edges = [0.0, -0.0, pi, -pi, 2 * pi, -2 * pi, 3 * pi, -3 * pi, math.nextafter(pi, 0), math.nextafter(-pi, 0),
+             math.nextafter(pi, 4), math.nextafter(-pi, -4), 1e-300, -1e-300, 1e300, -1e300, math.inf, math.nan]
+    phis = edges + rng.normal(0.0, 10.0, 300).tolist() + rng.uniform(-4.0, 4.0, 300).tolist()
+    for phi in phis:
+        for phd in (edges[:6] + rng.normal(0.0, 4.0, 3).tolist()):
+            pose, ref = (0.3, -0.2, phi), (1.0, 2.0, phd, 0.3, 0.0, 0.1)
+            if math.isinf(phi):  # fmod's domain error, as wrap_angle_scalar's
+                with pytest.raises(ValueError):
+                    wrap_angle_scalar(phd - phi)
+                with pytest.raises(ValueError):
+                    tracking_errors(pose, ref)
+                continue
+            got = tracking_errors(pose, ref)
+            c, s = math.cos(phi), math.sin(phi)
+            want = (1.0 - 0.3, 2.0 + 0.2, wrap_angle_scalar(phd - phi), c * (1.0 - 0.3) + s * (2.0 + 0.2),
+                    -s * (1.0 - 0.3) + c * (2.0 + 0.2))
+            assert _bits(got) == _bits(want)

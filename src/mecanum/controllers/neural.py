@@ -221,10 +221,12 @@ class NeuralController:
 
         Where a fused kernel is exact (:meth:`fused`) it does the step, the general code (:meth:`_command`)
         otherwise and whenever the kernel's sufficient guard does not pass."""
+        if self.learn_first:  # (never fused: nn_fused.eligible)
+            return self._command(k, t, pose, ref)
         net = self.net
         p = net.params
         plan = self._plan if p is self._fp else self.fused(p)
-        if plan is None or self.learn_first or self.supervisor is not plan[1] or plan[1].schedule is not plan[2]:
+        if plan is None or self.supervisor is not plan[1] or plan[1].schedule is not plan[2]:
             return self._command(k, t, pose, ref)
         x, y, phi = pose
         xd, yd, phd, vxd, vyd, omd = ref

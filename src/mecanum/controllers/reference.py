@@ -22,10 +22,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from mecanum.fields import spec
-from mecanum.model.geometry import wrap_angle_scalar
 
 __all__ = ["ControllerConfig", "ConstantGains", "ErrorGains", "SpeedGains", "ReferenceController", "make_schedule", "tracking_errors",
            "schedule_rows", "robot_frame_errors_rows", "law_rows", "reference_speed"]
+
+_TWO_PI = 2.0 * math.pi  # (as mecanum.model.geometry's wrap_angle_scalar)
 
 
 @dataclass(frozen=True)
@@ -135,7 +136,12 @@ def tracking_errors(pose, ref):
     x, y, phi = pose
     ex = ref[0] - x
     ey = ref[1] - y
-    eph = wrap_angle_scalar(ref[2] - phi)
+    eph = math.fmod(ref[2] - phi + math.pi, _TWO_PI)  # wrap_angle_scalar(ref[2] - phi), written out (no call)
+    if eph < 0.0:
+        eph += _TWO_PI
+    eph -= math.pi
+    if eph <= -math.pi:
+        eph += _TWO_PI
     c, s = math.cos(phi), math.sin(phi)
     return ex, ey, eph, c * ex + s * ey, -s * ex + c * ey
 
