@@ -24,6 +24,14 @@ def _bits(values) -> list:
     return [struct.pack("<d", float(v)) for v in values]
 
 
+def _outcome(f, *args):
+    """The bits of what ``f(*args)`` returns, or the type of what it raises."""
+    try:
+        return _bits(f(*args))
+    except ValueError as exc:
+        return type(exc)
+
+
 def _reference_step(plant: KinematicPlant, wheels, dt: float):
     """KinematicPlant.step written with its calls: ``_twist`` and ``integrate_twist_scalar`` per (sub-)step."""
     x, y, phi = plant.pose
@@ -132,3 +140,20 @@ def test_tracking_errors_wrap_is_wrap_angle_scalar():
             want = (1.0 - 0.3, 2.0 + 0.2, wrap_angle_scalar(phd - phi), c * (1.0 - 0.3) + s * (2.0 + 0.2),
                     -s * (1.0 - 0.3) + c * (2.0 + 0.2))
             assert _bits(got) == _bits(want)
+
+
+def test_reference_law_error_gains_is_their_call():
+    from mecanum.controllers.reference import ErrorGains, ReferenceController
+
+    class Called(ErrorGains):  # not ErrorGains itself: the law calls it
+        pass
+
+    rng = np.random.default_rng(9)
+    for a, b in [((1.0, 2.0, 3.0), (0.5, 0.25, 4.0)), tuple(tuple(rng.uniform(0, 5, 3).tolist()) for _ in range(2))]:
+        fast, slow = ReferenceController(ErrorGains(a, b)), ReferenceController(Called(a, b))
+        for _ in range(500):
+            e = rng.normal(0.0, 0.3, 3).tolist()
+            ref = (0.0, 0.0, 0.0, *rng.normal(0.0, 0.5, 3).tolist())
+            if rng.random() < 0.2:
+                e[rng.integers(3)] = [0.0, -0.0, math.nan, math.inf][rng.integers(4)]
+            assert _outcome(fast.law, 1.0, *e, ref) == _outcome(slow.law, 1.0, *e, ref)

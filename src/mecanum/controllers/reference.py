@@ -197,7 +197,12 @@ class ReferenceController:
         """The law's command (V_x, V_y, Omega) for robot-frame errors (m, m, rad) at time t (s) and the
         reference sample ``ref`` = (x_d, y_d, phi_d, vx_d, vy_d, Omega_d)."""
         vxd, vyd, omd = ref[3], ref[4], ref[5]
-        k1, k2, k3 = self.schedule(t, exr, eyr, eph, reference_speed(vxd, vyd), omd)
+        sch = self.schedule
+        if type(sch) is ErrorGains:  # ErrorGains.__call__ written out (no call; it reads no reference speed)
+            a, b = sch.a, sch.b
+            k1, k2, k3 = a[0] + b[0] * abs(exr), a[1] + b[1] * abs(eyr), a[2] + b[2] * abs(eph)
+        else:
+            k1, k2, k3 = sch(t, exr, eyr, eph, reference_speed(vxd, vyd), omd)
         c, s = math.cos(eph), math.sin(eph)
         return vxd * c - vyd * s + k1 * exr, vxd * s + vyd * c + k2 * eyr, omd + k3 * eph
 
