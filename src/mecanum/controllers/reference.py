@@ -22,10 +22,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from mecanum.fields import spec
-from mecanum.model.geometry import wrap_angle_scalar
 
 __all__ = ["ControllerConfig", "ConstantGains", "ErrorGains", "SpeedGains", "ReferenceController", "make_schedule", "tracking_errors",
            "schedule_rows", "robot_frame_errors_rows", "law_rows", "reference_speed"]
+
+_TWO_PI = 2.0 * math.pi  # (as mecanum.model.geometry's wrap_angle_scalar)
 
 
 @dataclass(frozen=True)
@@ -135,7 +136,12 @@ def tracking_errors(pose, ref):
     x, y, phi = pose
     ex = ref[0] - x
     ey = ref[1] - y
-    eph = wrap_angle_scalar(ref[2] - phi)
+    eph = math.fmod(ref[2] - phi + math.pi, _TWO_PI)  # wrap_angle_scalar(ref[2] - phi), written out (no call)
+    if eph < 0.0:
+        eph += _TWO_PI
+    eph -= math.pi
+    if eph <= -math.pi:
+        eph += _TWO_PI
     c, s = math.cos(phi), math.sin(phi)
     return ex, ey, eph, c * ex + s * ey, -s * ex + c * ey
 
@@ -191,7 +197,12 @@ class ReferenceController:
         """The law's command (V_x, V_y, Omega) for robot-frame errors (m, m, rad) at time t (s) and the
         reference sample ``ref`` = (x_d, y_d, phi_d, vx_d, vy_d, Omega_d)."""
         vxd, vyd, omd = ref[3], ref[4], ref[5]
-        k1, k2, k3 = self.schedule(t, exr, eyr, eph, reference_speed(vxd, vyd), omd)
+        sch = self.schedule
+        if type(sch) is ErrorGains:  # ErrorGains.__call__ written out (no call; it reads no reference speed)
+            a, b = sch.a, sch.b
+            k1, k2, k3 = a[0] + b[0] * abs(exr), a[1] + b[1] * abs(eyr), a[2] + b[2] * abs(eph)
+        else:
+            k1, k2, k3 = sch(t, exr, eyr, eph, reference_speed(vxd, vyd), omd)
         c, s = math.cos(eph), math.sin(eph)
         return vxd * c - vyd * s + k1 * exr, vxd * s + vyd * c + k2 * eyr, omd + k3 * eph
 

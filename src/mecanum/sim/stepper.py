@@ -4,10 +4,11 @@
 pose, the controller's command, timed when asked, the saturated inverse kinematics, the log row, the
 plant's step), written once as a loop over steps on local variables: attribute look-ups, the pose
 check's call and the robot's IK call are done once per call of :func:`advance` instead of once per step
-(docs/decisions.md#general-step-loop). ``Simulation.step`` is ``advance(sim, 1)``; ``Simulation.run``
+(docs/decisions.md#general-step-loop). ``Simulation.step`` is ``tuple(advance(sim, 1))``; ``Simulation.run``
 (where the fused loop does not apply, e.g. the bench, which times every command) advances a block of
-:data:`~mecanum.sim.loop.CANCEL_EVERY` steps per call. The operations and their order are the step's,
-so the numbers are the same bit for bit.
+:data:`~mecanum.sim.loop.CANCEL_EVERY` steps per call into one flat list of the rows' values
+(:func:`~mecanum.sim.loop.stack_flat` packs it). The operations and their order are the step's, so the
+numbers are the same bit for bit.
 """
 
 from __future__ import annotations
@@ -70,26 +71,30 @@ def _predraw(sim, n: int):
     return sim.rng.standard_normal((n, 3)).tolist(), state, sim.k
 
 
-def advance(sim, n: int) -> list:
-    """Take the next ``n`` control steps of ``sim`` (a Simulation, reset); return their log rows (tuples).
-
-    The simulation's state (step, true pose, last measured pose, last good position) is written back
-    when it returns or raises (PoseError, DivergenceError, PlantError, ...), as after the steps done.
-    """
-    ctl, plant, robot, rng = sim.controller, sim.plant, sim.robot, sim.rng
+def _parts(sim) -> tuple:
+    """What :func:`advance` reads of ``sim`` once per call (see its first line)."""
+    ctl, plant, noise = sim.controller, sim.plant, sim.noise
     sensor = None if type(sim.sensor) is TruthSensor else sim.sensor  # (its measure returns the true pose)
-    refs, speeds, dt = sim._refs, sim._speeds, sim.trajectory.dt
-    command, ctl_log, plant_log, plant_step = ctl.command, ctl.log_values, plant.log_values, plant.step
-    noise, hold, j2, motion = sim.noise, sim.hold_on_bad_pose, sim.max_jump2, sim.motion
-    sxy, sphi = noise if noise is not None else (0.0, 0.0)
-    timed, ns, stamp = sim.time_controller, sim._ns.append, time.perf_counter_ns
-    ik, lever, inv_r, wmax = _wheels(robot)
-    nxt = k = sim.k
-    pose, good, measured = sim.pose, sim._good, sim.measured
+    return (ctl, plant, sim.rng, sensor, sim._refs, sim._speeds, sim.trajectory.dt, ctl.command, ctl.log_values,
+            plant.log_values, plant.step, noise, sim.hold_on_bad_pose, sim.max_jump2, sim.motion,
+            *(noise if noise is not None else (0.0, 0.0)), sim.time_controller, sim._ns.append, time.perf_counter_ns,
+            *_wheels(sim.robot))
+
+
+def advance(sim, n: int, out: list | None = None) -> list:
+    """Take the next ``n`` control steps of ``sim`` (a Simulation, reset); append their log rows' values to
+    ``out`` (a new list when None), row after row, and return it (flat: ``struct`` packs it in one call).
+    The simulation's state (step, true pose, last measured pose, last good position) is written back
+    when it returns or raises (PoseError, DivergenceError, PlantError, ...), as after the steps done."""
+    (ctl, plant, rng, sensor, refs, speeds, dt, command, ctl_log, plant_log, plant_step, noise, hold, j2, motion,
+     sxy, sphi, timed, ns, stamp, ik, lever, inv_r, wmax) = _parts(sim)
+    nxt, pose, measured = sim.k, sim.pose, sim.measured
+    seen = sim._good is not None  # a good position so far: (gx, gy), the last one (the tuple built at the end)
+    gx, gy = sim._good if seen else (0.0, 0.0)
     draws, state, first = _predraw(sim, n)
     used = 0  # of the pre-drawn steps' noise, how many steps have taken theirs
-    rows = []
-    append = rows.append
+    flat = [] if out is None else out
+    ext = flat.extend
     try:
         for k in range(nxt, nxt + n):
             t = k * dt
@@ -106,13 +111,13 @@ def advance(sim, n: int) -> list:
                     z = rng.standard_normal(3)
                 x, y, phi = x + sxy * z[0], y + sxy * z[1], wrap_angle_scalar(phi + sphi * z[2])
             measured = (x, y, phi)
-            if good is not None and (x - good[0]) * (x - good[0]) + (y - good[1]) * (y - good[1]) <= j2 \
-                    and phi - phi == 0.0:  # (finite and not jumped: pose_problem's tests, without the call)
-                problem = None
+            if seen and (x - gx) * (x - gx) + (y - gy) * (y - gy) <= j2 and phi - phi == 0.0:
+                problem = None  # (finite and not jumped: pose_problem's tests, without the call)
             else:
-                problem = pose_problem(x, y, phi, good, j2, motion)
+                problem = pose_problem(x, y, phi, (gx, gy) if seen else None, j2, motion)
             if problem is None:
-                good = (x, y)
+                seen = True
+                gx, gy = x, y
                 if timed:  # 2. the command
                     t0 = stamp()
                     vx, vy, om = command(k, t, measured, ref)
@@ -144,14 +149,15 @@ def advance(sim, n: int) -> list:
             if eph <= -_PI:
                 eph += _TWO_PI
             c, s = cos(phi), sin(phi)
-            append((t, x, y, phi, ref[0], ref[1], ref[2], speeds[k], ref[5], ref[3], ref[4], ex, ey, eph,
-                    c * ex + s * ey, -s * ex + c * ey, eph, vx, vy, om, *w, fault, *measured, *ctl_vals,
-                    *plant_log()))
+            ext((t, x, y, phi, ref[0], ref[1], ref[2], speeds[k], ref[5], ref[3], ref[4], ex, ey, eph,
+                 c * ex + s * ey, -s * ex + c * ey, eph, vx, vy, om, *w, fault, *measured, *ctl_vals,
+                 *plant_log()))
             pose = plant_step(w, dt)  # 5. the plant
             nxt = k + 1
     finally:
-        sim.k, sim.pose, sim._good, sim.measured = nxt, pose, good, measured
+        sim.k, sim.pose, sim.measured = nxt, pose, measured
+        sim._good = (gx, gy) if seen else None
         if draws is not None and used < n:  # stopped early: the generator as if drawn step by step (the
             rng.bit_generator.state = state  # step that raised drew its noise before the pose check)
             rng.standard_normal((used, 3))
-    return rows
+    return flat
