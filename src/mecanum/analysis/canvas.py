@@ -10,6 +10,12 @@ The canvas' renderer remembers the size of every plain text it measured for the 
 two renderers, each figure by others again): the same words in the same font at the same dpi are
 measured once. The size is what the Agg renderer computes, so the figures are the same bytes
 (docs/decisions.md#text-metrics).
+
+Two more savings, same bytes (docs/decisions.md#report-figures): the renderers share one mathtext
+parser per process (matplotlib gives each its own, and caches parses per parser), so a tick label
+such as ``$10^{1}$`` is laid out once, not once per renderer; and :func:`save_figure` finds the
+tight box from the figure's layout (``Figure.get_tightbbox``) without a whole layout-only draw
+before it.
 """
 
 from __future__ import annotations
@@ -32,10 +38,16 @@ def _canvas_class():
         return _CANVAS[0]
     from matplotlib import rcParams
     from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
+    from matplotlib.mathtext import MathTextParser
 
     sizes = _SIZES
+    parser = MathTextParser("path")  # what RendererAgg makes for itself; its parses are cached per parser
 
     class Renderer(RendererAgg):
+        def __init__(self, width, height, dpi):
+            super().__init__(width, height, dpi)
+            self.mathtext_parser = parser
+
         def get_text_width_height_descent(self, s, prop, ismath):
             if ismath:  # mathtext and TeX depend on more settings: measured by matplotlib every time
                 return super().get_text_width_height_descent(s, prop, ismath)
@@ -70,8 +82,30 @@ def new_figure(nrows: int = 1, ncols: int = 1, *, figsize, dpi: float | None = N
 
 
 def save_figure(fig, path, dpi: float = 110, **savefig_kw) -> None:
-    """Write ``fig`` to ``path`` atomically, in the format its suffix names (``.png`` ...)."""
+    """Write ``fig`` to ``path`` atomically, in the format its suffix names (``.png`` ...).
+
+    ``bbox_inches="tight"`` (with no layout engine and no ``bbox_extra_artists``) is the box ``savefig``
+    would find, taken from ``Figure.get_tightbbox`` at the saving ``dpi`` and padded by
+    ``savefig.pad_inches``: it lays the figure out as that draw would, without the draw (the same
+    file, one layout fewer)."""
     from mecanum.io.files import atomic_writer
 
+    if (savefig_kw.get("bbox_inches") == "tight" and fig.get_layout_engine() is None
+            and savefig_kw.get("bbox_extra_artists") is None):
+        savefig_kw["bbox_inches"] = _tight_box(fig, dpi, savefig_kw.pop("pad_inches", None))
     with atomic_writer(path, "wb") as fh:
         fig.savefig(fh, format=str(path).rsplit(".", 1)[-1], dpi=dpi, **savefig_kw)
+
+
+def _tight_box(fig, dpi: float, pad_inches=None):
+    """The padded tight bounding box (inches) of ``fig`` drawn at ``dpi``."""
+    import matplotlib
+
+    pad = matplotlib.rcParams["savefig.pad_inches"] if pad_inches in (None, "layout") else pad_inches
+    kept = fig.dpi
+    fig.dpi = dpi
+    try:
+        box = fig.get_tightbbox(fig.canvas.get_renderer())
+    finally:
+        fig.dpi = kept
+    return box.padded(pad)
