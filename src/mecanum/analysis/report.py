@@ -12,10 +12,10 @@ failed rollout ranks after every controller without one.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import math
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -271,29 +271,20 @@ def _header(doc: dict, failed: list, command: str) -> list[str]:
                     "medians over rollouts of each rollout's median (or 95th percentile) step time.", ""]
 
 
-def write_report(out, doc: dict, traces: dict, command: str = "", drawing=None) -> list[Path]:
-    """Write ``report.md`` and ``figures/*.png`` into folder ``out``; return the files written.
-
-    ``drawing``: a :class:`~mecanum.analysis.drawing.DrawingProcess` forked earlier, which draws the
-    figures (it has imported matplotlib while the bench ran); without one they are drawn here.
-
-    With a sensing axis the leaderboards use the first sensor's rows and a ``## Sensing`` section
-    tables every sensor (:mod:`mecanum.analysis.sensing`)."""
-    from mecanum.analysis import report_figures as rf
+def _report_plan(out: Path, doc: dict, traces: dict, command: str):
+    """(report.md's text, (figures, controllers), the figure files in report order) of a bench: the figures as
+    (file, kind, inputs) for :func:`mecanum.analysis.report_figures.report_jobs`, which draws them (in the
+    drawing process: nothing here imports matplotlib). With a sensing axis the leaderboards use the first
+    sensor's rows and a ``## Sensing`` section tables every sensor (:mod:`mecanum.analysis.sensing`)."""
     from mecanum.analysis.sensing import primary, sensing_markdown
-    from mecanum.io.files import atomic_writer
 
     sensing = sensing_markdown(doc)
     doc = primary(doc)
-
-    out = Path(out)
     figdir = out / "figures"
-    figdir.mkdir(exist_ok=True)
     ctrls = doc["matrix"]["controllers"]
-    colors = rf.colors(ctrls)
     rows = doc["rows"]
     failed = [r for r in rows if r["status"] != "ok"]
-    jobs, written = [], []  # (file, drawing function): drawn on every core at the end (analysis.drawing)
+    figures = []  # (file, kind, inputs)
     lines = _header(doc, failed, command)
     lines += ["## Findings", "", *[f"- {s}" for s in findings(doc)], "",
               "## Summary", "", "Mean RMS position error (mm) per scenario, ranked over all scenarios.", "",
@@ -303,24 +294,18 @@ def write_report(out, doc: dict, traces: dict, command: str = "", drawing=None) 
         params = doc.get("scenario_parameters", {}).get(s, {})
         ptxt = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in params.items())
         lines += [f"### {s}", "", f"Parameters: {ptxt or 'none (the paper setting)'}.", "", _board_markdown(board), ""]
-        f = figdir / f"bar_{s}.png"
-        jobs.append((f, partial(rf.bar_figure, board, s, colors, f)))
-        written.append(f)
-        lines += [f"![{s}](figures/{f.name})", ""]
+        figures.append((figdir / f"bar_{s}.png", "bar", (board, s)))
+        lines += [f"![{s}](figures/bar_{s}.png)", ""]
     if traces:
         lines += ["## Paths", "", f"Each named trajectory under scenario `{doc.get('trace_scenario')}`, profile "
                   f"`{doc.get('trace_profile')}`: desired (dashed) and every controller's actual path.", ""]
         for name, tr in traces.items():
             if "desired" not in tr:
                 continue
-            f = figdir / f"paths_{name}.png"
-            jobs.append((f, partial(rf.paths_figure, name, tr, colors, doc.get("trace_scenario"),
-                                    doc.get("trace_profile"), f)))
-            written.append(f)
-            lines += [f"![{name}](figures/{f.name})", ""]
-    f = figdir / "error_vs_compute.png"
-    jobs.append((f, partial(rf.scatter_figure, doc, colors, f)))
-    written.append(f)
+            figures.append((figdir / f"paths_{name}.png", "paths",
+                            (name, tr, doc.get("trace_scenario"), doc.get("trace_profile"))))
+            lines += [f"![{name}](figures/paths_{name}.png)", ""]
+    figures.append((figdir / "error_vs_compute.png", "scatter", ({"rows": rows, "matrix": doc["matrix"]},)))
     lines += ["## Error against compute", "", "The paper's claim in one picture: lower-left is better.", "",
               "![error vs compute](figures/error_vs_compute.png)", "", "## Failures", ""]
     if failed:
@@ -336,24 +321,53 @@ def write_report(out, doc: dict, traces: dict, command: str = "", drawing=None) 
               "- max abs e_phi: largest heading error (wrapped). IAE: integral of the position error over time.",
               "- effort: integral of sum |w_i| over time (rad). Failed rollouts are excluded from the means and "
               "counted in `failed`; a controller with failures ranks after those without.", ""]
-    from mecanum.analysis.drawing import PRELOAD, draw_all, given_jobs
+    order = ("scatter", "paths", "bar")  # the costliest first: no process idles at the end
+    figures.sort(key=lambda f: order.index(f[1]))
+    written = [f for f, _, _ in sorted(figures, key=lambda f: ("bar", "paths", "scatter").index(f[1]))]
+    return "\n".join(lines), (figures, ctrls), written
 
-    order = ("error_vs_compute", "paths_", "bar_")  # the costliest first: no process idles at the end
-    jobs = sorted(jobs, key=lambda j: [j[0].name.startswith(p) for p in order].index(True))
-    if drawing is not None:  # it has imported matplotlib meanwhile: it draws while this process writes
-        drawing.start(given_jobs, jobs)
-    with atomic_writer(out / "report.md") as fh:
-        fh.write("\n".join(lines))
+
+@contextlib.contextmanager
+def _figures_drawn(figures: tuple, drawing):
+    """Draw ``figures`` ((figures, controllers) of :func:`_report_plan`) while the block runs, in ``drawing``
+    (a DrawingProcess, which has imported matplotlib meanwhile) when given; on leaving, wait for them
+    (without ``drawing``: draw them here, on every core)."""
+    from mecanum.analysis import report_figures as rf
+
+    if drawing is not None:
+        drawing.start(rf.report_jobs, *figures)
+    yield
     if drawing is not None:
         drawing.finish()
     else:
-        draw_all(jobs, preload=PRELOAD)
+        from mecanum.analysis.drawing import PRELOAD, draw_all
+
+        draw_all(rf.report_jobs(*figures), preload=PRELOAD)
+
+
+def write_report(out, doc: dict, traces: dict, command: str = "", drawing=None) -> list[Path]:
+    """Write ``report.md`` and ``figures/*.png`` into folder ``out``; return the files written.
+
+    ``drawing``: a :class:`~mecanum.analysis.drawing.DrawingProcess` forked earlier, which draws the
+    figures (it has imported matplotlib while the bench ran); without one they are drawn here.
+
+    With a sensing axis the leaderboards use the first sensor's rows and a ``## Sensing`` section
+    tables every sensor (:mod:`mecanum.analysis.sensing`)."""
+    from mecanum.io.files import atomic_writer
+
+    out = Path(out)
+    text, figures, written = _report_plan(out, doc, traces, command)
+    (out / "figures").mkdir(exist_ok=True)
+    with _figures_drawn(figures, drawing):
+        with atomic_writer(out / "report.md") as fh:
+            fh.write(text)
     return written + [out / "report.md"]
 
 
 def write_outputs(out, result, cfg, command: str = "", drawing=None) -> list[str]:
     """Write a bench folder: bench.json, traces.npz, report.md, figures/, config.toml; return the names.
-    ``drawing``: as for :func:`write_report`.
+    ``drawing``: as for :func:`write_report`; the figures are handed to it first, and the other files
+    are written while it draws.
 
     Everything is staged and published at the end (io.staged_output): a bench that fails
     while writing leaves nothing new in ``out``.
@@ -365,12 +379,16 @@ def write_outputs(out, result, cfg, command: str = "", drawing=None) -> list[str
     out = Path(out)
     doc = result.to_dict()
     with staged_output(out) as stage:
-        with atomic_writer(stage / "bench.json") as fh:
-            jsonout.dump(doc, fh, indent=1)  # strict JSON: a non-finite figure is null
-            fh.write("\n")
-        save_traces(stage / "traces.npz", result.traces)
-        write_report(stage, doc, result.traces, command, drawing)
-        write_config(cfg, stage / "config.toml", note=f"Bench matrix resolved into [bench].\n{command}")
+        text, figures, _ = _report_plan(stage, doc, result.traces, command)
+        (stage / "figures").mkdir()
+        with _figures_drawn(figures, drawing):
+            with atomic_writer(stage / "bench.json") as fh:
+                jsonout.dump(doc, fh, indent=1)  # strict JSON: a non-finite figure is null
+                fh.write("\n")
+            save_traces(stage / "traces.npz", result.traces)
+            with atomic_writer(stage / "report.md") as fh:
+                fh.write(text)
+            write_config(cfg, stage / "config.toml", note=f"Bench matrix resolved into [bench].\n{command}")
         names = sorted(f.name for f in stage.iterdir())
     return names
 

@@ -14,7 +14,7 @@ import numpy as np
 from mecanum.analysis.bench_numbers import aggregate, fmt
 from mecanum.analysis.canvas import new_figure, save_figure
 
-__all__ = ["colors", "bar_figure", "paths_figure", "scatter_figure"]
+__all__ = ["colors", "report_jobs", "bar_figure", "paths_figure", "scatter_figure"]
 
 
 def colors(controllers) -> dict:
@@ -22,6 +22,23 @@ def colors(controllers) -> dict:
 
     cmap = matplotlib.colormaps["tab10"]
     return {c: cmap(i % 10) for i, c in enumerate(controllers)}
+
+
+def report_jobs(figures, controllers) -> list:
+    """The drawing jobs (file, zero-argument function) of a bench report's ``figures``, (file, kind, inputs)
+    with kind ``bar`` (board, scenario), ``paths`` (name, trace, scenario, profile) or ``scatter`` (doc),
+    in their order, each controller in its colour. Made in the drawing process, which has matplotlib."""
+    from functools import partial
+
+    palette = colors(controllers)
+    jobs = []
+    for f, kind, inputs in figures:
+        if kind == "paths":
+            name, trace, scenario, profile = inputs
+            jobs.append((f, partial(paths_figure, name, trace, palette, scenario, profile, f)))
+        else:
+            jobs.append((f, partial({"bar": bar_figure, "scatter": scatter_figure}[kind], *inputs, palette, f)))
+    return jobs
 
 
 def bar_figure(board, scenario, colors, path: Path) -> None:
