@@ -364,8 +364,6 @@ def run_bench(cfg: Config, matrix: Matrix, progress: bool = True, named_traces=N
     ``workers``: processes running (trajectory, profile) blocks side by side (default
     :func:`auto_workers`; 1: all in this process); the rows are the same either way.
     """
-    from tqdm import tqdm
-
     from mecanum.paths import NAMED
     from mecanum.sim.build import build_robot
     from mecanum.sim.scenarios import describe
@@ -384,7 +382,7 @@ def run_bench(cfg: Config, matrix: Matrix, progress: bool = True, named_traces=N
             break
     plan.warm = next((v for v in plan.trajectories.values() if not isinstance(v, Exception)), None)
     with _blocks(plan, workers) as done:  # the workers are forked before the bar (and its thread) exists
-        bar = tqdm(total=matrix.size, desc="bench", unit="run", disable=None if progress else True, leave=False)
+        bar = _progress_bar(matrix.size, progress)
         try:
             for (tname, _), (rows, traces) in zip(plan.blocks(), done):
                 if traces:
@@ -396,6 +394,27 @@ def run_bench(cfg: Config, matrix: Matrix, progress: bool = True, named_traces=N
     res.meta = _meta(cfg, started)
     res.meta["workers"] = workers
     return res
+
+
+class _NoBar:
+    def update(self, n: int) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _progress_bar(total: int, progress: bool):
+    """tqdm's bar of the rollouts on a terminal (stderr a TTY, as tqdm's own ``disable=None`` decides), else a
+    stand-in that shows nothing: tqdm is then not imported (70 ms before the rollouts start)."""
+    import sys
+
+    isatty = getattr(sys.stderr, "isatty", None)
+    if not progress or (isatty is not None and not isatty()):
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="bench", unit="run", leave=False)
 
 
 _PLAN: list = []  # the plan a forked worker inherits
