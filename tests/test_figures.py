@@ -96,3 +96,54 @@ def test_no_backend_switch_in_the_package():
     offenders = [str(p.relative_to(src)) for p in src.rglob("*.py")
                  if "matplotlib.use(" in p.read_text() or "import matplotlib.pyplot" in p.read_text()]
     assert offenders == []
+
+
+def _busy_figure(new_figure):
+    """A figure with what the tight box must cover: log axes (mathtext tick labels), an equal-aspect axes,
+    a title, a legend outside the axes, text beyond the data."""
+    fig, (a, b) = new_figure(1, 2, figsize=(7, 3))
+    a.barh(["one", "two"], [0.02, 300.0])
+    a.set_xscale("log")
+    a.text(300.0, 1, "  300 mm, 4.5 us", va="center", fontsize=8)
+    a.set_title("scenario: offset")
+    b.plot([0, 1, 2], [0, 1, 0], label="a path")
+    b.set_aspect("equal", adjustable="box")
+    b.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    return fig
+
+
+def test_save_figure_tight_is_savefigs_tight_byte_for_byte(tmp_path):
+    """save_figure's tight box (get_tightbbox, no layout-only draw) gives savefig's own bbox_inches='tight' file."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from mecanum.analysis.canvas import new_figure, save_figure
+
+    def plain(nrows, ncols, figsize):  # matplotlib's own canvas
+        fig = Figure(figsize=figsize)
+        FigureCanvasAgg(fig)
+        return fig, fig.subplots(nrows, ncols)
+
+    save_figure(_busy_figure(new_figure), tmp_path / "ours.png", bbox_inches="tight")
+    _busy_figure(plain).savefig(tmp_path / "theirs.png", dpi=110, bbox_inches="tight")
+    assert (tmp_path / "ours.png").read_bytes() == (tmp_path / "theirs.png").read_bytes()
+
+
+def test_shared_text_sizes_and_math_parses_are_a_fresh_renderers():
+    """Text sizes through the canvas' renderers (the shared store, the shared mathtext parser) equal a fresh
+    RendererAgg's, asked twice, and a FontProperties changed after its size was stored gets its new size."""
+    from matplotlib.backends.backend_agg import RendererAgg
+    from matplotlib.font_manager import FontProperties
+
+    from mecanum.analysis.canvas import new_figure
+
+    fig, _ = new_figure(figsize=(2, 2), dpi=110)
+    shared = fig.canvas.get_renderer()
+    prop = FontProperties(size=10)
+    for text, math in (("nominal", False), ("$\\mathdefault{10^{2}}$", True), ("  0.0123 mm, 3.4 us", False)):
+        own = RendererAgg(50, 50, 110).get_text_width_height_descent(text, prop, math)
+        assert shared.get_text_width_height_descent(text, prop, math) == own
+        assert shared.get_text_width_height_descent(text, prop, math) == own  # from the store
+    prop.set_size(14)
+    assert (shared.get_text_width_height_descent("nominal", prop, False)
+            == RendererAgg(50, 50, 110).get_text_width_height_descent("nominal", prop, False))
