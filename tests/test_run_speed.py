@@ -263,6 +263,28 @@ def test_bench_report_from_its_drawing_process_is_the_regenerated_one(tmp_path, 
     assert (out / "report.md").read_bytes() == (again / "report.md").read_bytes()
 
 
+def test_bench_forks_its_drawing_process_before_the_library_is_imported(tmp_path):
+    """`mecanum bench` (through main) forks its figure process before numpy is imported, and draws the report
+    with it."""
+    code = ("import sys; import mecanum.analysis.drawing as d; seen = []; init = d.DrawingProcess.__init__\n"
+            "def spy(self, *a, **k):\n    seen.append('numpy' in sys.modules); init(self, *a, **k)\n"
+            "d.DrawingProcess.__init__ = spy\nfrom mecanum.cli import main\n"
+            "code = main(['bench', '--controllers', 'reference', '--trajectories', 'circle', '--profiles', 'paper', "
+            f"'--scenarios', 'offset', '--out', {str(tmp_path / 'b')!r}])\n"
+            "print(code, seen)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip().splitlines()[-1] == "0 [False]"
+    assert (tmp_path / "b" / "figures" / "paths_circle.png").is_file()
+
+
+@pytest.mark.parametrize("argv", [["bench", "--report", "b"], ["bench", "--rep=b"], ["bench", "-h"],
+                                  ["bench", "--help"]])
+def test_no_figure_process_is_forked_for_a_bench_that_draws_here_or_not_at_all(argv):
+    from mecanum.cli.bench import prefork
+
+    assert prefork(argv) is None
+
+
 def test_bench_workers_option_is_checked(tmp_path):
     r = subprocess.run([sys.executable, "-m", "mecanum", "bench", "--quick", "--workers", "0", "--out",
                         str(tmp_path / "b")], capture_output=True, text=True)

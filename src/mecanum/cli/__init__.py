@@ -60,9 +60,8 @@ def main(argv=None) -> int:
     """Entry point of the console script; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
     drawing = None
-    if argv[:1] == ["run"]:  # its figure process forks first, to import matplotlib while this one starts
-        from mecanum.cli.run import prefork
-
+    if argv[:1] in (["run"], ["bench"]):  # the figure process forks first: it imports matplotlib meanwhile
+        prefork = importlib.import_module(f".{argv[0]}", __package__).prefork
         with warnings.catch_warnings():  # the figure process keeps the filter it forks with (below)
             warnings.filterwarnings("error", _FP_WARNINGS, RuntimeWarning)
             drawing = prefork(argv)

@@ -41,6 +41,19 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
+def prefork(argv):
+    """For a command line ``argv`` (``["bench", ...]``) that will draw the report: a
+    :class:`~mecanum.analysis.drawing.DrawingProcess` forked now, before the library is imported, so that
+    its imports (numpy, matplotlib) overlap this process' start-up instead of the rollouts; else None
+    (help, ``--report``, which draws here, or a prefix of them). A head start only, as for
+    :func:`mecanum.cli.run.prefork` (docs/decisions.md#bench-early-fork)."""
+    if any(a == "-h" or a.startswith(("--h", "--r")) for a in argv[1:]):
+        return None
+    from mecanum.analysis.drawing import DrawingProcess
+
+    return DrawingProcess()
+
+
 def run(args) -> int:
     from mecanum.experiments.bench import check_plant, resolve_matrix, run_bench
     from mecanum.analysis.report import regenerate, summary_text, write_outputs
@@ -70,9 +83,12 @@ def run(args) -> int:
     sensing = f" x {len(m.sensors)} sensors" if m.sensing else ""
     print(f"bench: {m.size} rollouts ({len(m.controllers)} controllers x {len(m.trajectories)} trajectories x "
           f"{len(m.profiles)} profiles x {len(m.scenarios)} scenarios{sensing}), plant {cfg.simulation.plant}")
-    from mecanum.analysis.drawing import DrawingProcess
+    drawing = getattr(args, "drawing", None)
+    if drawing is None:  # (main forks one first: prefork)
+        from mecanum.analysis.drawing import DrawingProcess
 
-    with DrawingProcess() as drawing:  # imports matplotlib while the rollouts run, then draws the report
+        drawing = DrawingProcess()
+    with drawing:  # it has imported matplotlib meanwhile; it draws the report
         result = run_bench(cfg, m, workers=args.workers)
         result.meta["command"] = command
         write_outputs(out, result, cfg, command, drawing)
