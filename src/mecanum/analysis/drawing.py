@@ -20,7 +20,7 @@ from __future__ import annotations
 import os
 import sys
 
-__all__ = ["Drawing", "DrawingProcess", "draw_all", "given_jobs", "cores", "die_with_parent", "PRELOAD"]
+__all__ = ["Drawing", "DrawingProcess", "draw_all", "cores", "die_with_parent", "PRELOAD"]
 
 #: What a :class:`DrawingProcess` imports while it waits for its jobs (what the figures use).
 PRELOAD = ("matplotlib.figure", "matplotlib.backends.backend_agg", "matplotlib.patches", "PIL.Image")
@@ -144,12 +144,6 @@ def draw_all(jobs, helpers: int | None = None, preload=()) -> list[str]:
     """Draw every job (name, function) on the available cores; returns the names. ``preload``: modules the
     jobs import, imported before the helpers are forked (e.g. :data:`PRELOAD`), so each is imported once."""
     return Drawing(jobs, helpers, preload).finish()
-
-
-def given_jobs(jobs):
-    """``make_jobs`` for :meth:`DrawingProcess.start` when the caller has built the jobs itself (functions
-    and partials of module-level functions pickle)."""
-    return jobs
 
 
 def _import(modules) -> None:
