@@ -271,20 +271,24 @@ def _header(doc: dict, failed: list, command: str) -> list[str]:
                     "medians over rollouts of each rollout's median (or 95th percentile) step time.", ""]
 
 
-def _report_plan(out: Path, doc: dict, traces: dict, command: str):
-    """(report.md's text, (figures, controllers), the figure files in report order) of a bench: the figures as
-    (file, kind, inputs) for :func:`mecanum.analysis.report_figures.report_jobs`, which draws them (in the
-    drawing process: nothing here imports matplotlib). With a sensing axis the leaderboards use the first
-    sensor's rows and a ``## Sensing`` section tables every sensor (:mod:`mecanum.analysis.sensing`)."""
-    from mecanum.analysis.sensing import primary, sensing_markdown
-
-    sensing = sensing_markdown(doc)
-    doc = primary(doc)
+def _report_figures(out: Path, doc: dict, traces: dict) -> tuple:
+    """(figures, controllers) of a bench report (``doc``: its primary rows, :func:`mecanum.analysis.sensing.primary`),
+    the costliest first; the figures as (file, kind, inputs) for :func:`mecanum.analysis.report_figures.report_jobs`,
+    which makes and draws them in the drawing process: nothing here computes their numbers or imports matplotlib."""
     figdir = out / "figures"
+    rows = doc["rows"]
+    figures = [(figdir / "error_vs_compute.png", "scatter", ({"rows": rows, "matrix": doc["matrix"]},))]
+    figures += [(figdir / f"paths_{name}.png", "paths", (name, tr, doc.get("trace_scenario"), doc.get("trace_profile")))
+                for name, tr in traces.items() if "desired" in tr]
+    figures += [(figdir / f"bar_{s}.png", "bar", (rows, s)) for s in doc["matrix"]["scenarios"]]
+    return figures, doc["matrix"]["controllers"]
+
+
+def _report_text(doc: dict, traces: dict, command: str, sensing: list) -> str:
+    """report.md of a bench (``doc``: its primary rows; ``sensing``: the ``## Sensing`` section, or [])."""
     ctrls = doc["matrix"]["controllers"]
     rows = doc["rows"]
     failed = [r for r in rows if r["status"] != "ok"]
-    figures = []  # (file, kind, inputs)
     lines = _header(doc, failed, command)
     lines += ["## Findings", "", *[f"- {s}" for s in findings(doc)], "",
               "## Summary", "", "Mean RMS position error (mm) per scenario, ranked over all scenarios.", "",
@@ -294,18 +298,12 @@ def _report_plan(out: Path, doc: dict, traces: dict, command: str):
         params = doc.get("scenario_parameters", {}).get(s, {})
         ptxt = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in params.items())
         lines += [f"### {s}", "", f"Parameters: {ptxt or 'none (the paper setting)'}.", "", _board_markdown(board), ""]
-        figures.append((figdir / f"bar_{s}.png", "bar", (board, s)))
         lines += [f"![{s}](figures/bar_{s}.png)", ""]
     if traces:
         lines += ["## Paths", "", f"Each named trajectory under scenario `{doc.get('trace_scenario')}`, profile "
                   f"`{doc.get('trace_profile')}`: desired (dashed) and every controller's actual path.", ""]
-        for name, tr in traces.items():
-            if "desired" not in tr:
-                continue
-            figures.append((figdir / f"paths_{name}.png", "paths",
-                            (name, tr, doc.get("trace_scenario"), doc.get("trace_profile"))))
-            lines += [f"![{name}](figures/paths_{name}.png)", ""]
-    figures.append((figdir / "error_vs_compute.png", "scatter", ({"rows": rows, "matrix": doc["matrix"]},)))
+        lines += [line for name, tr in traces.items() if "desired" in tr
+                  for line in (f"![{name}](figures/paths_{name}.png)", "")]
     lines += ["## Error against compute", "", "The paper's claim in one picture: lower-left is better.", "",
               "![error vs compute](figures/error_vs_compute.png)", "", "## Failures", ""]
     if failed:
@@ -321,15 +319,12 @@ def _report_plan(out: Path, doc: dict, traces: dict, command: str):
               "- max abs e_phi: largest heading error (wrapped). IAE: integral of the position error over time.",
               "- effort: integral of sum |w_i| over time (rad). Failed rollouts are excluded from the means and "
               "counted in `failed`; a controller with failures ranks after those without.", ""]
-    order = ("scatter", "paths", "bar")  # the costliest first: no process idles at the end
-    figures.sort(key=lambda f: order.index(f[1]))
-    written = [f for f, _, _ in sorted(figures, key=lambda f: ("bar", "paths", "scatter").index(f[1]))]
-    return "\n".join(lines), (figures, ctrls), written
+    return "\n".join(lines)
 
 
 @contextlib.contextmanager
 def _figures_drawn(figures: tuple, drawing):
-    """Draw ``figures`` ((figures, controllers) of :func:`_report_plan`) while the block runs, in ``drawing``
+    """Draw ``figures`` ((figures, controllers) of :func:`_report_figures`) while the block runs, in ``drawing``
     (a DrawingProcess, which has imported matplotlib meanwhile) when given; on leaving, wait for them
     (without ``drawing``: draw them here, on every core)."""
     from mecanum.analysis import report_figures as rf
@@ -353,15 +348,18 @@ def write_report(out, doc: dict, traces: dict, command: str = "", drawing=None) 
 
     With a sensing axis the leaderboards use the first sensor's rows and a ``## Sensing`` section
     tables every sensor (:mod:`mecanum.analysis.sensing`)."""
+    from mecanum.analysis.sensing import primary, sensing_markdown
     from mecanum.io.files import atomic_writer
 
     out = Path(out)
-    text, figures, written = _report_plan(out, doc, traces, command)
+    main = primary(doc)
+    figures = _report_figures(out, main, traces)
     (out / "figures").mkdir(exist_ok=True)
     with _figures_drawn(figures, drawing):
         with atomic_writer(out / "report.md") as fh:
-            fh.write(text)
-    return written + [out / "report.md"]
+            fh.write(_report_text(main, traces, command, sensing_markdown(doc)))
+    kinds = ("bar", "paths", "scatter")  # the report's order
+    return [f for f, _, _ in sorted(figures[0], key=lambda f: kinds.index(f[1]))] + [out / "report.md"]
 
 
 def write_outputs(out, result, cfg, command: str = "", drawing=None) -> list[str]:
@@ -372,6 +370,7 @@ def write_outputs(out, result, cfg, command: str = "", drawing=None) -> list[str
     Everything is staged and published at the end (io.staged_output): a bench that fails
     while writing leaves nothing new in ``out``.
     """
+    from mecanum.analysis.sensing import primary, sensing_markdown
     from mecanum.sim.build import write_config
     from mecanum.io import jsonout
     from mecanum.io.files import atomic_writer, staged_output
@@ -379,15 +378,15 @@ def write_outputs(out, result, cfg, command: str = "", drawing=None) -> list[str
     out = Path(out)
     doc = result.to_dict()
     with staged_output(out) as stage:
-        text, figures, _ = _report_plan(stage, doc, result.traces, command)
+        main = primary(doc)
         (stage / "figures").mkdir()
-        with _figures_drawn(figures, drawing):
+        with _figures_drawn(_report_figures(stage, main, result.traces), drawing):
             with atomic_writer(stage / "bench.json") as fh:
                 jsonout.dump(doc, fh, indent=1)  # strict JSON: a non-finite figure is null
                 fh.write("\n")
             save_traces(stage / "traces.npz", result.traces)
             with atomic_writer(stage / "report.md") as fh:
-                fh.write(text)
+                fh.write(_report_text(main, result.traces, command, sensing_markdown(doc)))
             write_config(cfg, stage / "config.toml", note=f"Bench matrix resolved into [bench].\n{command}")
         names = sorted(f.name for f in stage.iterdir())
     return names

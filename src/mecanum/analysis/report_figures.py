@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mecanum.analysis.bench_numbers import aggregate, fmt
+from mecanum.analysis.bench_numbers import aggregate, fmt, leaderboard
 from mecanum.analysis.canvas import new_figure, save_figure
 
 __all__ = ["colors", "report_jobs", "bar_figure", "paths_figure", "scatter_figure"]
@@ -26,8 +26,9 @@ def colors(controllers) -> dict:
 
 def report_jobs(figures, controllers) -> list:
     """The drawing jobs (file, zero-argument function) of a bench report's ``figures``, (file, kind, inputs)
-    with kind ``bar`` (board, scenario), ``paths`` (name, trace, scenario, profile) or ``scatter`` (doc),
-    in their order, each controller in its colour. Made in the drawing process, which has matplotlib."""
+    with kind ``bar`` (rows, scenario: that scenario's leaderboard), ``paths`` (name, trace, scenario,
+    profile) or ``scatter`` (doc), in their order, each controller in its colour. Made in the drawing
+    process (which has matplotlib), as are the leaderboards the bars show."""
     from functools import partial
 
     palette = colors(controllers)
@@ -36,9 +37,16 @@ def report_jobs(figures, controllers) -> list:
         if kind == "paths":
             name, trace, scenario, profile = inputs
             jobs.append((f, partial(paths_figure, name, trace, palette, scenario, profile, f)))
+        elif kind == "bar":
+            rows, scenario = inputs
+            jobs.append((f, partial(_bar_of, rows, controllers, scenario, palette, f)))
         else:
-            jobs.append((f, partial({"bar": bar_figure, "scatter": scatter_figure}[kind], *inputs, palette, f)))
+            jobs.append((f, partial(scatter_figure, *inputs, palette, f)))
     return jobs
+
+
+def _bar_of(rows, controllers, scenario, colors, path: Path) -> None:
+    bar_figure(leaderboard(rows, controllers, scenario), scenario, colors, path)
 
 
 def bar_figure(board, scenario, colors, path: Path) -> None:
