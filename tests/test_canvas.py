@@ -77,3 +77,68 @@ def test_the_memo_is_bounded(monkeypatch):
         assert ours.get_text_width_height_descent(s, prop, False) == plain.get_text_width_height_descent(
             s, prop, False)
         assert len(canvas._SIZES) <= 5
+
+
+def test_other_formats_and_figures_are_savefigs_own(tmp_path):
+    """The tight-box shortcut is for PNGs on the private canvas: an SVG (measured at 72 dpi) and a figure
+    on another canvas are exactly what savefig writes."""
+    from mecanum.analysis.canvas import save_figure
+
+    with matplotlib.rc_context({"svg.hashsalt": "mecanum", "svg.fonttype": "none"}):
+        ours, _ = new_figure(figsize=(6, 5))
+        ours.clear()
+        _draw(ours)
+        ours.suptitle("a long suptitle " * 6)
+        save_figure(ours, tmp_path / "ours.svg", bbox_inches="tight", metadata={"Date": None})
+        ours.savefig(tmp_path / "theirs.svg", dpi=110, bbox_inches="tight", metadata={"Date": None})
+        assert (tmp_path / "ours.svg").read_bytes() == (tmp_path / "theirs.svg").read_bytes()
+    bare = Figure(figsize=(3, 2))  # no Agg canvas of its own
+    bare.subplots().plot([0, 1], [1, 0])
+    save_figure(bare, tmp_path / "bare.png", bbox_inches="tight")
+    assert (tmp_path / "bare.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_mathtext_follows_its_settings():
+    """The renderers share a parser per mathtext setting: a formula under another mathtext.default is laid
+    out afresh, as a plain canvas does."""
+    def png(fig):
+        fig.text(0.1, 0.5, r"$\alpha x + \mathrm{d}y$", fontsize=14)
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=100)
+        return buf.getvalue()
+
+    first, _ = new_figure(figsize=(2, 1))
+    first.clear()
+    default = png(first)
+    with matplotlib.rc_context({"mathtext.default": "regular"}):
+        ours, _ = new_figure(figsize=(2, 1))
+        ours.clear()
+        plain = Figure(figsize=(2, 1))
+        FigureCanvasAgg(plain)
+        want = png(plain)
+        assert want != default
+        assert png(ours) == want
+
+
+def test_text_sizes_follow_the_fonts_known():
+    """A font added (fontManager.addfont) is measured afresh: the memo's key holds the font file resolved."""
+    from matplotlib.font_manager import findfont, fontManager
+
+    path = findfont(FontProperties(family="DejaVu Serif"))
+    if "DejaVuSerif" not in path:
+        pytest.skip("no DejaVu Serif among matplotlib's fonts")
+    kept = list(fontManager.ttflist)
+    fig, _ = new_figure(figsize=(2, 2), dpi=100)
+    ours, plain, prop = fig.canvas.get_renderer(), RendererAgg(200, 200, 100), FontProperties(family="DejaVu Serif")
+    try:
+        fontManager.ttflist = [f for f in kept if f.name != "DejaVu Serif"]
+        fontManager._findfont_cached.cache_clear()  # (what addfont does; the test removes a font by hand)
+        without = ours.get_text_width_height_descent("Wide serif words", prop, False)
+        assert without == plain.get_text_width_height_descent("Wide serif words", prop, False)
+        fontManager.addfont(path)
+        want = plain.get_text_width_height_descent("Wide serif words", prop, False)
+        assert want != without
+        assert ours.get_text_width_height_descent("Wide serif words", prop, False) == want
+    finally:
+        fontManager.ttflist = kept
+        fontManager._findfont_cached.cache_clear()

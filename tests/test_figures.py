@@ -35,21 +35,24 @@ def test_animation_frames_follow_the_robot(tmp_path):
 
 
 def test_animation_frames_carry_their_time_stamp(tmp_path):
-    """Each frame shows its time in the axes' top left corner (dark text on the white axes), and the
-    stamp changes with the time: frames 0 and 11 of the circle (robot far away) differ there."""
+    """Every frame shows its time just inside the axes' top left corner (dark text on the white axes; the
+    corner found from the frame's spines), and the stamp changes with the time."""
     traj = mecanum.make_trajectory(get("circle"), "paper")
     res = mecanum.simulate(traj, mecanum.ReferenceController())
     save_animation(res, traj, tmp_path / "a.gif", frames=12)
     im = Image.open(tmp_path / "a.gif")
     corners = []
-    for i in (0, 11):
+    for i in range(im.n_frames):
         im.seek(i)
-        rgb = np.asarray(im.convert("RGB"), dtype=int)
-        h, w, _ = rgb.shape
-        corners.append(rgb[int(0.08 * h):int(0.16 * h), int(0.14 * w):int(0.40 * w)].sum(axis=2))
-    for c in corners:
-        assert (c < 200).sum() > 20  # text pixels
-    assert (corners[0] != corners[1]).sum() > 10  # "t = 0.0 s" against the last time
+        grey = np.asarray(im.convert("RGB"), dtype=int).sum(axis=2)
+        dark = grey < 150
+        h, w = dark.shape
+        top = np.flatnonzero(dark.sum(axis=1) > 0.3 * w).min()  # the top spine
+        left = np.flatnonzero(dark.sum(axis=0) > 0.3 * h).min()  # the left spine
+        corner = grey[top + 2:top + 16, left + 3:left + 75] < 450  # text pixels (the grid is lighter)
+        assert corner.sum() > 10, f"frame {i}: no time stamp"  # (none without a stamp)
+        corners.append(corner)
+    assert (corners[0] != corners[-1]).sum() > 10  # "t = 0.0 s" against the last time
 
 
 def test_path_figure_written_as_png(tmp_path):

@@ -117,6 +117,48 @@ def test_stack_flat_is_numpys_array_of_the_rows():
         stack_flat(flat[:-1], len(rows), 7)
 
 
+def test_stack_flat_takes_what_numpy_took():
+    """None (NaN to numpy) and numeric strings: the old np.array conversion, not a struct error."""
+    flat = [1.0, None, "1.5", 2]
+    assert stack_flat(flat, 2, 2).tobytes() == np.array([[1.0, None], ["1.5", 2]], dtype=float).tobytes()
+
+
+class _Uneven:
+    """A user's controller whose log rows are short and long in turn (3 columns: 2, then 4 values)."""
+
+    name = "uneven"
+    log_columns = ("a", "b", "c")
+
+    def __init__(self, rows=((1.0, 2.0), (1.0, 2.0, 3.0, 4.0))):
+        self.rows, self.k = rows, 0
+
+    def reset(self, trajectory, robot):
+        self.k = 0
+
+    def command(self, k, t, pose, ref):
+        self.k = k
+        return ref[3], ref[4], ref[5]
+
+    def log_values(self):
+        return self.rows[self.k % len(self.rows)]
+
+
+def test_a_users_uneven_log_rows_are_an_error_not_shifted_columns():
+    """Rows of 2 and 4 values for 3 columns add up to the right total: the flat log alone cannot tell,
+    so a user's component is checked at every row (the general loop and Simulation.step)."""
+    from mecanum import make_trajectory
+    from mecanum.paths import get
+    from mecanum.sim.loop import Simulation
+
+    traj = make_trajectory(get("circle"), "paper")
+    robot = Robot()
+    with pytest.raises(ValueError, match="controller _Uneven's log_values.. gave 2 values for its 3 log_columns"):
+        Simulation(traj, _Uneven(), KinematicPlant(robot), robot).run()
+    sim = Simulation(traj, _Uneven(((1.0, 2.0, 3.0),)), KinematicPlant(robot), robot)  # right width: logged
+    res = sim.run()
+    assert res["c"].tolist() == [3.0] * len(res)
+
+
 def test_tracking_errors_wrap_is_wrap_angle_scalar():
     from mecanum.controllers.reference import tracking_errors
     from mecanum.model.geometry import wrap_angle_scalar

@@ -11,11 +11,11 @@ two renderers, each figure by others again): the same words in the same font at 
 measured once. The size is what the Agg renderer computes, so the figures are the same bytes
 (docs/decisions.md#text-metrics).
 
-Two more savings, same bytes (docs/decisions.md#report-figures): the renderers share one mathtext
-parser per process (matplotlib gives each its own, and caches parses per parser), so a tick label
-such as ``$10^{1}$`` is laid out once, not once per renderer; and :func:`save_figure` finds the
-tight box from the figure's layout (``Figure.get_tightbbox``) without a whole layout-only draw
-before it.
+Two more savings, same bytes (docs/decisions.md#report-figures): the renderers share a mathtext
+parser (matplotlib gives each its own, and caches parses per parser), one per setting of the
+``mathtext.*`` rcParams (the parser's memo does not look at them), so a tick label such as
+``$10^{1}$`` is laid out once, not once per renderer; and :func:`save_figure` finds a PNG's tight box
+from the figure's layout (``Figure.get_tightbbox``) without a whole layout-only draw before it.
 """
 
 from __future__ import annotations
@@ -24,11 +24,13 @@ __all__ = ["new_figure", "save_figure"]
 
 #: The rcParams a plain text's measured size depends on besides its font properties and the dpi
 #: (``RendererAgg.get_text_width_height_descent``: hinting, kerning, the font family lists that
-#: resolve a generic family).
+#: resolve a generic family); the key also holds the font file the properties resolve to and the
+#: number of fonts known, so a font added (``fontManager.addfont``) is measured afresh.
 _TEXT_RC = ("text.hinting", "text.hinting_factor", "text.kerning_factor", "font.serif", "font.sans-serif",
             "font.cursive", "font.fantasy", "font.monospace")
 _METRICS_MAX = 4096  # texts remembered (then forgotten all at once)
-_SIZES: dict = {}  # (text, font properties, dpi, _TEXT_RC values): (width, height, descent) in pixels
+_SIZES: dict = {}  # (text, font properties, dpi, _TEXT_RC values, fonts): (width, height, descent) in pixels
+_PARSERS: dict = {}  # the mathtext.* rcParams' values: the renderers' shared MathTextParser
 _CANVAS: list = []  # the canvas class, made on first use (matplotlib is imported then)
 
 
@@ -38,20 +40,27 @@ def _canvas_class():
         return _CANVAS[0]
     from matplotlib import rcParams
     from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
+    from matplotlib.font_manager import fontManager, findfont
     from matplotlib.mathtext import MathTextParser
 
     sizes = _SIZES
-    parser = MathTextParser("path")  # what RendererAgg makes for itself; its parses are cached per parser
+
+    def _hashable(v):
+        return tuple(v) if isinstance(v, list) else v
 
     class Renderer(RendererAgg):
         def __init__(self, width, height, dpi):
             super().__init__(width, height, dpi)
+            rc = tuple(_hashable(v) for k, v in sorted(rcParams.items()) if k.startswith("mathtext."))
+            parser = _PARSERS.get(rc)
+            if parser is None:  # what RendererAgg makes for itself; its parses are cached per parser
+                parser = _PARSERS[rc] = MathTextParser("path")
             self.mathtext_parser = parser
 
         def get_text_width_height_descent(self, s, prop, ismath):
             if ismath:  # mathtext and TeX depend on more settings: measured by matplotlib every time
                 return super().get_text_width_height_descent(s, prop, ismath)
-            rc = tuple(tuple(v) if isinstance(v, list) else v for v in map(rcParams.__getitem__, _TEXT_RC))
+            rc = (*map(_hashable, map(rcParams.__getitem__, _TEXT_RC)), findfont(prop), len(fontManager.ttflist))
             got = sizes.get((s, prop, self.dpi, rc))
             if got is None:
                 if len(sizes) >= _METRICS_MAX:
@@ -84,17 +93,20 @@ def new_figure(nrows: int = 1, ncols: int = 1, *, figsize, dpi: float | None = N
 def save_figure(fig, path, dpi: float = 110, **savefig_kw) -> None:
     """Write ``fig`` to ``path`` atomically, in the format its suffix names (``.png`` ...).
 
-    ``bbox_inches="tight"`` (with no layout engine and no ``bbox_extra_artists``) is the box ``savefig``
-    would find, taken from ``Figure.get_tightbbox`` at the saving ``dpi`` and padded by
-    ``savefig.pad_inches``: it lays the figure out as that draw would, without the draw (the same
-    file, one layout fewer)."""
+    For a PNG of a figure on this module's canvas (:func:`new_figure`), ``bbox_inches="tight"`` (with
+    no layout engine and no ``bbox_extra_artists``) is the box ``savefig`` would find, taken from
+    ``Figure.get_tightbbox`` at the saving ``dpi`` and padded by ``savefig.pad_inches``: it lays the
+    figure out as that draw would, without the draw (the same file, one layout fewer). Any other
+    format (a vector one measures its text at 72 dpi) or figure is left to ``savefig``."""
     from mecanum.io.files import atomic_writer
 
-    if (savefig_kw.get("bbox_inches") == "tight" and fig.get_layout_engine() is None
+    fmt = str(path).rsplit(".", 1)[-1]
+    if (fmt.lower() == "png" and savefig_kw.get("bbox_inches") == "tight" and type(fig.canvas) is _canvas_class()
+            and isinstance(dpi, (int, float)) and fig.get_layout_engine() is None
             and savefig_kw.get("bbox_extra_artists") is None):
         savefig_kw["bbox_inches"] = _tight_box(fig, dpi, savefig_kw.pop("pad_inches", None))
     with atomic_writer(path, "wb") as fh:
-        fig.savefig(fh, format=str(path).rsplit(".", 1)[-1], dpi=dpi, **savefig_kw)
+        fig.savefig(fh, format=fmt, dpi=dpi, **savefig_kw)
 
 
 def _tight_box(fig, dpi: float, pad_inches=None):

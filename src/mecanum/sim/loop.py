@@ -141,7 +141,10 @@ def stack_flat(flat: list, n: int, width: int) -> np.ndarray:
         raise ValueError(f"simulation: the log has {len(flat)} values for {n} steps of {width} columns: the "
                          "controller's and the plant's log_values() must give one value per name of their log_columns")
     buf = bytearray(8 * n * width)  # packed as C doubles by struct: twice as fast as np.fromiter, the same doubles
-    struct.pack_into(f"{n * width}d", buf, 0, *flat)
+    try:
+        struct.pack_into(f"{n * width}d", buf, 0, *flat)
+    except struct.error:  # a value struct does not take as a double (None, a numeric str): numpy's conversion
+        return np.array(flat, dtype=float).reshape(n, width)
     return np.frombuffer(buf).reshape(n, width)
 
 

@@ -71,12 +71,32 @@ def _predraw(sim, n: int):
     return sim.rng.standard_normal((n, 3)).tolist(), state, sim.k
 
 
+def _log_values(part, what: str):
+    """``part.log_values``; for a component not of mecanum's own (a user's), checked at every call to give
+    one value per name of its ``log_columns`` (or none: a controller's row before its first command), so
+    that no row is shifted into another's columns in the flat log. Mecanum's own give rows of their width
+    by construction (tested), unchecked."""
+    values = part.log_values
+    if type(part).__module__.startswith("mecanum."):
+        return values
+    width = len(getattr(part, "log_columns", ()))
+
+    def checked():
+        row = values()
+        if len(row) != width and len(row) != 0:
+            raise ValueError(f"simulation: the {what} {type(part).__name__}'s log_values() gave {len(row)} values "
+                             f"for its {width} log_columns")
+        return row
+
+    return checked
+
+
 def _parts(sim) -> tuple:
     """What :func:`advance` reads of ``sim`` once per call (see its first line)."""
     ctl, plant, noise = sim.controller, sim.plant, sim.noise
     sensor = None if type(sim.sensor) is TruthSensor else sim.sensor  # (its measure returns the true pose)
-    return (ctl, plant, sim.rng, sensor, sim._refs, sim._speeds, sim.trajectory.dt, ctl.command, ctl.log_values,
-            plant.log_values, plant.step, noise, sim.hold_on_bad_pose, sim.max_jump2, sim.motion,
+    return (ctl, plant, sim.rng, sensor, sim._refs, sim._speeds, sim.trajectory.dt, ctl.command,
+            _log_values(ctl, "controller"), _log_values(plant, "plant"), plant.step, noise, sim.hold_on_bad_pose, sim.max_jump2, sim.motion,
             *(noise if noise is not None else (0.0, 0.0)), sim.time_controller, sim._ns.append, time.perf_counter_ns,
             *_wheels(sim.robot))
 
