@@ -40,6 +40,7 @@ import numpy as np
 
 from mecanum.errors import ConfigError
 
+from mecanum.analysis.order_stats import median_of_ints, percentile_of_ints
 from mecanum.config import Config
 from mecanum.sim.loop import failure_status
 
@@ -185,8 +186,8 @@ def _row(key: tuple, result, limit) -> dict:
                control_effort_rad=_finite(m["control_effort_rad"]),
                final_position_error_m=None, saturated_fraction=(
                    float(np.mean(w >= limit * (1 - 1e-9))) if limit is not None and len(w) else 0.0),
-               step_ns_median=int(np.median(ns)) if len(ns) else None,
-               step_ns_p95=int(np.percentile(ns, 95)) if len(ns) else None)
+               step_ns_median=int(median_of_ints(ns)) if len(ns) else None,
+               step_ns_p95=int(percentile_of_ints(ns, 95)) if len(ns) else None)
     return row, fx, fy
 
 
