@@ -10,6 +10,7 @@ layer's plus these checks): the components below know nothing of the configurati
 from __future__ import annotations
 
 import dataclasses
+import functools
 import inspect
 
 from mecanum.config import Config, to_toml
@@ -66,8 +67,36 @@ def load_config(path=None) -> Config:
 
 def build_robot(cfg: Config) -> Robot:
     """The controller's robot model from ``[robot]``."""
-    r = cfg.robot
+    return _robot(cfg.robot)
+
+
+# Robots are frozen and their floats validated, so an equal section gives an equal Robot: one made per
+# distinct section (and limit) serves every simulation (a bench rollout made three; docs/decisions.md#rollout-overhead).
+@functools.lru_cache(maxsize=32)
+def _robot(r) -> Robot:
     return Robot(r.wheel_radius, r.wheelbase, r.track, r.max_wheel_speed, r.max_wheel_accel)
+
+
+@functools.lru_cache(maxsize=64)
+def _limited(robot: Robot, max_wheel_speed) -> Robot:
+    """``robot`` with ``max_wheel_speed`` (None: unlimited)."""
+    return dataclasses.replace(robot, max_wheel_speed=max_wheel_speed)
+
+
+def _wants_trajectory(factory) -> bool:
+    """Whether a plant factory declares a ``trajectory`` parameter (its signature read once per factory)."""
+    try:
+        return _signature_has_trajectory(factory)
+    except TypeError:  # an unhashable factory: read its signature each time
+        return _signature_has_trajectory.__wrapped__(factory)
+
+
+@functools.lru_cache(maxsize=64)
+def _signature_has_trajectory(factory) -> bool:
+    try:
+        return "trajectory" in inspect.signature(factory).parameters
+    except (TypeError, ValueError):  # pragma: no cover - a builtin without a signature
+        return False
 
 
 def build_curve(cfg: Config):
@@ -124,12 +153,8 @@ def build_plant(cfg: Config, robot: Robot | None = None, options: dict | None = 
     """
     name = cfg.simulation.plant
     factory = PLANTS.get(name)
-    try:
-        wants_trajectory = "trajectory" in inspect.signature(factory).parameters
-    except (TypeError, ValueError):  # pragma: no cover - a builtin without a signature
-        wants_trajectory = False
     robot = robot or build_robot(cfg)
-    plant = factory(cfg, robot, trajectory=build_trajectory(cfg)) if wants_trajectory else factory(cfg, robot)
+    plant = factory(cfg, robot, trajectory=build_trajectory(cfg)) if _wants_trajectory(factory) else factory(cfg, robot)
     if options:
         if not hasattr(plant, "perturb"):
             raise ConfigError(f"scenario: plant {name!r} cannot apply {', '.join(sorted(options))} "
@@ -156,8 +181,8 @@ def build_simulation(cfg: Config, trajectory, controller, scenario: str | None =
     model = build_robot(cfg)
     s = setup(scenario or cfg.scenario.name, cfg.scenario, trajectory, model)
     if s.max_wheel_speed is not None:
-        model = dataclasses.replace(model, max_wheel_speed=s.max_wheel_speed)
-    true_robot = dataclasses.replace(model, max_wheel_speed=None)
+        model = _limited(model, s.max_wheel_speed)
+    true_robot = _limited(model, None)
     start = s.initial_pose if s.initial_pose is not None else cfg.simulation.initial_pose
     sc = cfg.simulation
     plant = build_plant(cfg, true_robot, s.plant_options)
