@@ -170,14 +170,28 @@ def _finite(v: float):
     return float(v) if math.isfinite(v) else None
 
 
-def _row(key: tuple, result, limit) -> dict:
-    m = result.metrics()
+def _tracking(result) -> dict:
+    """The row's tracking metrics of ``result``, each by :func:`mecanum.analysis.metrics.tracking_metrics`'s
+    expression on the same arrays (the same doubles; tests/test_bench.py compares them), without the metrics
+    the row does not show (docs/decisions.md#rollout-overhead); also ``pos`` (N,) and ``wheels`` (N, 4) |w|."""
+    n, dt = len(result), result.dt
     pos = np.hypot(result["ex"], result["ey"])
-    w = np.abs(np.column_stack([result[c] for c in ("w_fl", "w_fr", "w_rl", "w_rr")])).max(axis=1)
+    w = np.abs(np.column_stack([result[c] for c in ("w_fl", "w_fr", "w_rl", "w_rr")]))
+    ephi = np.abs(result["ephi"])  # (tracking_metrics' row 2 of |(ex, ey, ephi)|: the same contiguous values)
+    cnt = np.maximum(n, 1)
+    return {"steps": n, "rms_position_error_m": float(np.sqrt((pos**2).sum() / cnt)),
+            "max_position_error_m": float(pos.max() if n else 0.0),
+            "max_abs_ephi_rad": float(ephi.max() if n else 0.0), "iae_ephi_rad": float(ephi.sum() * dt),
+            "control_effort_rad": float(w.sum() * dt), "pos": pos, "wheels": w}
+
+
+def _row(key: tuple, result, limit) -> dict:
+    m = _tracking(result)
+    pos, w = m["pos"], m["wheels"].max(axis=1)
     fx, fy = result.final_pose[0], result.final_pose[1]
     ns = result.info["step_ns"]
     row = dict(zip(("controller", "trajectory", "profile", "scenario"), key))
-    row.update(status="ok", failure=None, steps=int(m["steps"]),
+    row.update(status="ok", failure=None, steps=m["steps"],
                rms_position_error_m=_finite(m["rms_position_error_m"]),
                max_position_error_m=_finite(m["max_position_error_m"]),
                max_abs_ephi_rad=_finite(m["max_abs_ephi_rad"]),
@@ -185,7 +199,7 @@ def _row(key: tuple, result, limit) -> dict:
                iae_ephi_rad_s=_finite(m["iae_ephi_rad"]),
                control_effort_rad=_finite(m["control_effort_rad"]),
                final_position_error_m=None, saturated_fraction=(
-                   float(np.mean(w >= limit * (1 - 1e-9))) if limit is not None and len(w) else 0.0),
+                   np.count_nonzero(w >= limit * (1 - 1e-9)) / len(w) if limit is not None and len(w) else 0.0),
                step_ns_median=int(median_of_ints(ns)) if len(ns) else None,
                step_ns_p95=int(percentile_of_ints(ns, 95)) if len(ns) else None)
     return row, fx, fy
