@@ -266,7 +266,7 @@ def _rollout(cfg: Config, key: tuple, traj, limit, keep: bool, sensor: str | Non
     try:
         if isinstance(traj, Exception):
             raise traj
-        sim = build_simulation(cfg, traj, create(cname, cfg), scn, time_controller=True)
+        sim = build_simulation(cfg, traj, create(cname, cfg), scn, time_controller=True, references=_references(traj))
         gc.disable()
         try:
             result = sim.run(cfg.simulation.seed)
@@ -284,6 +284,17 @@ def _rollout(cfg: Config, key: tuple, traj, limit, keep: bool, sensor: str | Non
         if sensor is not None:
             _sensing_columns(row, sensor, None)
         return row, None
+
+
+_REFS: list = [None, None]  # (the trajectory, its references) of the last rollout
+
+
+def _references(traj) -> list:
+    """``traj.references()``, made once per trajectory object: a block's rollouts share it (the bench never
+    changes its trajectories, a rollout only reads its references; docs/decisions.md#rollout-overhead)."""
+    if _REFS[0] is not traj:
+        _REFS[:] = [traj, traj.references()]
+    return _REFS[1]
 
 
 def _sensor_configs(cfg: Config, sensors) -> dict:

@@ -169,11 +169,12 @@ def build_sensor(cfg: Config, robot: Robot | None = None, sensor: str | None = N
 
 
 def build_simulation(cfg: Config, trajectory, controller, scenario: str | None = None,
-                     time_controller: bool = False):
+                     time_controller: bool = False, references=None):
     """A :class:`~mecanum.sim.loop.Simulation` of ``controller`` on ``trajectory`` under a scenario.
 
     ``scenario`` defaults to ``cfg.scenario.name``; its parameters come from ``cfg.scenario``.
     An explicit ``simulation.initial_pose`` is kept unless the scenario sets the start.
+    ``references``: ``trajectory.references()`` if already made (the Simulation's, only read).
     """
     from mecanum.sim.loop import Simulation
     from mecanum.sim.scenarios import setup
@@ -187,7 +188,8 @@ def build_simulation(cfg: Config, trajectory, controller, scenario: str | None =
     sc = cfg.simulation
     plant = build_plant(cfg, true_robot, s.plant_options)
     return Simulation(trajectory, controller, plant, model, start, s.noise, time_controller=time_controller,
-                      on_bad_pose=sc.on_bad_pose, max_pose_jump=sc.max_pose_jump, sensor=build_sensor(cfg, model))
+                      on_bad_pose=sc.on_bad_pose, max_pose_jump=sc.max_pose_jump, sensor=build_sensor(cfg, model),
+                      references=references)
 
 
 def run_scenario(cfg: Config, scenario: str | None = None, controller: str | None = None, trajectory=None,

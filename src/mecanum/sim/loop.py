@@ -230,11 +230,14 @@ class Simulation:
     fused : bool
         Let :meth:`run` take the fused loop (:mod:`mecanum.sim.fused`) where it is exact (the same
         numbers, several times faster); False: every step by :meth:`step`.
+    references : list or None
+        ``trajectory.references()`` made already, for many simulations of one trajectory (a bench block's):
+        it is only read, never changed; None: made here.
     """
 
     def __init__(self, trajectory, controller, plant, robot, initial_pose=None, noise=None,
                  time_controller: bool = False, on_bad_pose: str = "stop", max_pose_jump: float = 0.5,
-                 sensor=None, fused: bool = True):
+                 sensor=None, fused: bool = True, references=None):
         initial_pose, noise = check_arguments(trajectory, controller, plant, robot, initial_pose, noise)
         self.trajectory = trajectory
         self.controller = controller
@@ -250,7 +253,8 @@ class Simulation:
         self.fused = fused
         check_sensor_plant(sensor, plant)
         self._good = None
-        self._refs = trajectory.references()  # the controllers' 6-tuples (x_d, y_d, phi_d, vx_d, vy_d, Omega_d)
+        # the controllers' 6-tuples (x_d, y_d, phi_d, vx_d, vy_d, Omega_d)
+        self._refs = trajectory.references() if references is None else references
         self._speeds = trajectory.v.tolist()  # V_d, for the log
         self.k = 0
         self.pose = (0.0, 0.0, 0.0)
