@@ -189,7 +189,7 @@ def _row(key: tuple, result, limit) -> dict:
     m = _tracking(result)
     pos, w = m["pos"], m["wheels"].max(axis=1)
     fx, fy = result.final_pose[0], result.final_pose[1]
-    ns = result.info["step_ns"]
+    ns = sorted(result.info["step_ns"].tolist())  # (sorted once: re-sorting a sorted list costs little)
     row = dict(zip(("controller", "trajectory", "profile", "scenario"), key))
     row.update(status="ok", failure=None, steps=m["steps"],
                rms_position_error_m=_finite(m["rms_position_error_m"]),
