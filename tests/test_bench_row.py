@@ -1,13 +1,13 @@
-"""The bench row's metrics (experiments.bench._tracking) are tracking_metrics' doubles, bit for bit."""
+"""The bench row's metrics (analysis.metrics.bench_row_metrics) are tracking_metrics' doubles, bit for bit."""
 
 import struct
 
 import numpy as np
 import pytest
 
-from mecanum.analysis.metrics import tracking_metrics
+from mecanum.analysis.metrics import bench_row_metrics, tracking_metrics
 from mecanum.controllers import create
-from mecanum.experiments.bench import _row, _tracking, _trajectory
+from mecanum.experiments.bench import _row, _trajectory
 from mecanum.sim.build import build_simulation, load_config
 from mecanum.sim.loop import BASE_COLUMNS, Result
 
@@ -15,7 +15,7 @@ KEYS = ("rms_position_error_m", "max_position_error_m", "max_abs_ephi_rad", "iae
 
 
 def _same(result):
-    m, t = tracking_metrics(result, result.robot), _tracking(result)
+    m, t = tracking_metrics(result, result.robot), bench_row_metrics(result)
     assert t["steps"] == m["steps"]
     for k in KEYS:
         assert struct.pack("<d", t[k]) == struct.pack("<d", m[k]), k
@@ -44,7 +44,7 @@ def test_row_metrics_with_a_sensor_long_run_and_odd_values():
         _same(Result(BASE_COLUMNS, data, (0.0, 0.0, 0.0), 0.01, {}, res.robot))
     data = np.ones((5, len(BASE_COLUMNS)))
     data[2, BASE_COLUMNS.index("ex")] = np.nan
-    m = _tracking(Result(BASE_COLUMNS, data, (0.0, 0.0, 0.0), 0.01))
+    m = bench_row_metrics(Result(BASE_COLUMNS, data, (0.0, 0.0, 0.0), 0.01))
     assert np.isnan(m["rms_position_error_m"]) and np.isnan(m["max_position_error_m"])
 
 

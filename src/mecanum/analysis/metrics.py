@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-__all__ = ["axis_stats", "tracking_metrics", "metrics_from_sums", "estimate_metrics", "SUMMARY_METRIC_KEYS",
+__all__ = ["axis_stats", "tracking_metrics", "bench_row_metrics", "metrics_from_sums", "estimate_metrics", "SUMMARY_METRIC_KEYS",
            "PAPER_BOUNDS", "format_table"]
 
 #: The paper's reported bounds (NOTES, "Reported results"), SI units.
@@ -64,6 +64,22 @@ def tracking_metrics(result, robot=None) -> dict:
     if result.info.get("sensor", "truth") != "truth":
         m.update(estimate_metrics(result))
     return {k: int(v) if k in _COUNT_KEYS else float(v) for k, v in m.items()}
+
+
+def bench_row_metrics(result) -> dict:
+    """The bench row's tracking metrics of ``result`` (steps, rms_position_error_m, max_position_error_m,
+    max_abs_ephi_rad, iae_ephi_rad, control_effort_rad), each by :func:`tracking_metrics`' expression on
+    the same arrays: the same doubles (tests/test_bench_row.py), without the metrics the row does not show
+    (docs/decisions.md#rollout-overhead). Also ``pos`` (N,) the position error norm and ``wheels`` (N, 4) |w|."""
+    n, dt = len(result), result.dt
+    pos = np.hypot(result["ex"], result["ey"])
+    w = np.abs(np.column_stack([result[c] for c in ("w_fl", "w_fr", "w_rl", "w_rr")]))
+    ephi = np.abs(result["ephi"])  # (tracking_metrics' row 2 of |(ex, ey, ephi)|: the same contiguous values)
+    cnt = np.maximum(n, 1)
+    return {"steps": n, "rms_position_error_m": float(np.sqrt((pos**2).sum() / cnt)),
+            "max_position_error_m": float(pos.max() if n else 0.0),
+            "max_abs_ephi_rad": float(ephi.max() if n else 0.0), "iae_ephi_rad": float(ephi.sum() * dt),
+            "control_effort_rad": float(w.sum() * dt), "pos": pos, "wheels": w}
 
 
 def estimate_metrics(result) -> dict:

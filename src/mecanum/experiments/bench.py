@@ -40,6 +40,7 @@ import numpy as np
 
 from mecanum.errors import ConfigError
 
+from mecanum.analysis.metrics import bench_row_metrics
 from mecanum.analysis.order_stats import median_of_ints, percentile_of_ints
 from mecanum.config import Config
 from mecanum.sim.loop import failure_status
@@ -170,23 +171,8 @@ def _finite(v: float):
     return float(v) if math.isfinite(v) else None
 
 
-def _tracking(result) -> dict:
-    """The row's tracking metrics of ``result``, each by :func:`mecanum.analysis.metrics.tracking_metrics`'s
-    expression on the same arrays (the same doubles; tests/test_bench.py compares them), without the metrics
-    the row does not show (docs/decisions.md#rollout-overhead); also ``pos`` (N,) and ``wheels`` (N, 4) |w|."""
-    n, dt = len(result), result.dt
-    pos = np.hypot(result["ex"], result["ey"])
-    w = np.abs(np.column_stack([result[c] for c in ("w_fl", "w_fr", "w_rl", "w_rr")]))
-    ephi = np.abs(result["ephi"])  # (tracking_metrics' row 2 of |(ex, ey, ephi)|: the same contiguous values)
-    cnt = np.maximum(n, 1)
-    return {"steps": n, "rms_position_error_m": float(np.sqrt((pos**2).sum() / cnt)),
-            "max_position_error_m": float(pos.max() if n else 0.0),
-            "max_abs_ephi_rad": float(ephi.max() if n else 0.0), "iae_ephi_rad": float(ephi.sum() * dt),
-            "control_effort_rad": float(w.sum() * dt), "pos": pos, "wheels": w}
-
-
 def _row(key: tuple, result, limit) -> dict:
-    m = _tracking(result)
+    m = bench_row_metrics(result)
     pos, w = m["pos"], m["wheels"].max(axis=1)
     fx, fy = result.final_pose[0], result.final_pose[1]
     ns = sorted(result.info["step_ns"].tolist())  # (sorted once: re-sorting a sorted list costs little)
