@@ -38,11 +38,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mecanum.errors import ConfigError
-
 from mecanum.analysis.metrics import bench_row_metrics
 from mecanum.analysis.order_stats import median_of_ints, percentile_of_ints
 from mecanum.config import Config
+from mecanum.errors import ConfigError
 from mecanum.sim.loop import failure_status
 
 __all__ = ["Matrix", "BenchResult", "auto_workers", "SENSING_KEYS", "QUICK", "TIMING_KEYS", "resolve_matrix", "run_bench", "check_plant", "cpu_model",
@@ -57,6 +56,7 @@ METRIC_KEYS = ("steps", "rms_position_error_m", "max_position_error_m", "max_abs
                "iae_ephi_rad_s", "control_effort_rad", "final_position_error_m", "saturated_fraction")
 #: Scenario whose rollouts are traced for the path overlays (if in the matrix; else the first one).
 TRACE_SCENARIO = "offset"
+_REFS: list = [None, None]  # (the trajectory, its references()) of the last rollout (_rollout)
 
 
 def split_names(text: str) -> list[str]:
@@ -252,7 +252,9 @@ def _rollout(cfg: Config, key: tuple, traj, limit, keep: bool, sensor: str | Non
     try:
         if isinstance(traj, Exception):
             raise traj
-        sim = build_simulation(cfg, traj, create(cname, cfg), scn, time_controller=True, references=_references(traj))
+        if _REFS[0] is not traj:  # one references() per trajectory object, shared by its block's rollouts: the bench
+            _REFS[:] = [traj, traj.references()]  # never changes a trajectory, a rollout only reads them (decisions)
+        sim = build_simulation(cfg, traj, create(cname, cfg), scn, time_controller=True, references=_REFS[1])
         gc.disable()
         try:
             result = sim.run(cfg.simulation.seed)
@@ -270,17 +272,6 @@ def _rollout(cfg: Config, key: tuple, traj, limit, keep: bool, sensor: str | Non
         if sensor is not None:
             _sensing_columns(row, sensor, None)
         return row, None
-
-
-_REFS: list = [None, None]  # (the trajectory, its references) of the last rollout
-
-
-def _references(traj) -> list:
-    """``traj.references()``, made once per trajectory object: a block's rollouts share it (the bench never
-    changes its trajectories, a rollout only reads its references; docs/decisions.md#rollout-overhead)."""
-    if _REFS[0] is not traj:
-        _REFS[:] = [traj, traj.references()]
-    return _REFS[1]
 
 
 def _sensor_configs(cfg: Config, sensors) -> dict:
