@@ -142,3 +142,24 @@ def test_text_sizes_follow_the_fonts_known():
     finally:
         fontManager.ttflist = kept
         fontManager._findfont_cached.cache_clear()
+
+
+def test_a_forked_process_parses_with_its_own_fonts():
+    """The shared mathtext parser is per process: its parses hold FreeType fonts whose open file a forked
+    child would share with its parent (two processes reading glyphs at once read each other's bytes)."""
+    import os
+
+    fig, _ = new_figure(figsize=(2, 2), dpi=100)
+    parent = fig.canvas.get_renderer().mathtext_parser
+    pid = os.fork()
+    if pid == 0:  # the child: a new renderer must not get the parent's parser
+        code = 1
+        try:
+            child, _ = new_figure(figsize=(2, 2), dpi=100)
+            code = 0 if child.canvas.get_renderer().mathtext_parser is not parent else 3
+        finally:
+            os._exit(code)
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 0
+    again, _ = new_figure(figsize=(2, 2), dpi=100)
+    assert again.canvas.get_renderer().mathtext_parser is parent  # shared within a process

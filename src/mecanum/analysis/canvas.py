@@ -20,6 +20,8 @@ from the figure's layout (``Figure.get_tightbbox``) without a whole layout-only 
 
 from __future__ import annotations
 
+import os
+
 __all__ = ["new_figure", "save_figure"]
 
 #: The rcParams a plain text's measured size depends on besides its font properties and the dpi
@@ -31,6 +33,10 @@ _TEXT_RC = ("text.hinting", "text.hinting_factor", "text.kerning_factor", "font.
 _METRICS_MAX = 4096  # texts remembered (then forgotten all at once)
 _SIZES: dict = {}  # (text, font properties, dpi, _TEXT_RC values, fonts): (width, height, descent) in pixels
 _PARSERS: dict = {}  # the mathtext.* rcParams' values: the renderers' shared MathTextParser
+if hasattr(os, "register_at_fork"):  # one per process: a parser's cached parses hold FreeType fonts whose
+    os.register_at_fork(after_in_child=_PARSERS.clear)  # open file (and its offset) a forked child would
+    # share with its parent, so two processes reading glyphs at once read each other's bytes ("invalid
+    # outline"); matplotlib clears its own font cache in a forked child for the same reason
 _CANVAS: list = []  # the canvas class, made on first use (matplotlib is imported then)
 
 
