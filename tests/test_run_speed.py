@@ -75,15 +75,21 @@ def test_version_option_prints_the_installed_version():
     assert out.stdout == f"mecanum {__version__}\n" and out.stderr == ""
 
 
-def test_run_forks_its_drawing_process_before_the_library_is_imported(tmp_path):
-    """`mecanum run` (through main) forks one figure process, before numpy is imported, and draws with it."""
+def _forks(argv) -> str:
+    """``main(argv)``'s exit status and, for each DrawingProcess forked, whether numpy was imported then
+    (as "0 [False]"), from a fresh interpreter."""
     code = ("import sys; import mecanum.analysis.drawing as d; seen = []; init = d.DrawingProcess.__init__\n"
             "def spy(self, *a, **k):\n    seen.append('numpy' in sys.modules); init(self, *a, **k)\n"
             "d.DrawingProcess.__init__ = spy\nfrom mecanum.cli import main\n"
-            f"code = main(['run', '--no-compare', '--no-animation', '--out', {str(tmp_path / 'r')!r}])\n"
+            f"code = main({list(argv)!r})\n"
             "print(code, seen)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip().splitlines()[-1] == "0 [False]"
+    return out.strip().splitlines()[-1]
+
+
+def test_run_forks_its_drawing_process_before_the_library_is_imported(tmp_path):
+    """`mecanum run` (through main) forks one figure process, before numpy is imported, and draws with it."""
+    assert _forks(["run", "--no-compare", "--no-animation", "--out", str(tmp_path / "r")]) == "0 [False]"
     assert (tmp_path / "r" / "fig06_errors.png").is_file()
 
 
@@ -266,14 +272,8 @@ def test_bench_report_from_its_drawing_process_is_the_regenerated_one(tmp_path, 
 def test_bench_forks_its_drawing_process_before_the_library_is_imported(tmp_path):
     """`mecanum bench` (through main) forks its figure process before numpy is imported, and draws the report
     with it."""
-    code = ("import sys; import mecanum.analysis.drawing as d; seen = []; init = d.DrawingProcess.__init__\n"
-            "def spy(self, *a, **k):\n    seen.append('numpy' in sys.modules); init(self, *a, **k)\n"
-            "d.DrawingProcess.__init__ = spy\nfrom mecanum.cli import main\n"
-            "code = main(['bench', '--controllers', 'reference', '--trajectories', 'circle', '--profiles', 'paper', "
-            f"'--scenarios', 'offset', '--out', {str(tmp_path / 'b')!r}])\n"
-            "print(code, seen)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip().splitlines()[-1] == "0 [False]"
+    assert _forks(["bench", "--controllers", "reference", "--trajectories", "circle", "--profiles", "paper",
+                   "--scenarios", "offset", "--out", str(tmp_path / "b")]) == "0 [False]"
     assert (tmp_path / "b" / "figures" / "paths_circle.png").is_file()
 
 
