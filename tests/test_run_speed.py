@@ -306,7 +306,7 @@ def _crash_on_two(i):
 def test_a_dead_bench_worker_fails_instead_of_hanging():
     import multiprocessing
 
-    from mecanum.experiments.bench import _watched
+    from mecanum.experiments.workers import watched as _watched
 
     ctx = multiprocessing.get_context("fork")
     started = ctx.SimpleQueue()

@@ -420,13 +420,11 @@ def _progress_bar(total: int, progress: bool):
     return tqdm(total=total, desc="bench", unit="run", leave=False)
 
 
-_PLAN: list = []  # the plan a forked worker inherits
-
-
 @contextlib.contextmanager
 def _blocks(plan: _Plan, workers: int):
     """An iterator of every block's (rows, traces), in block order: made here, or in ``workers`` processes
-    forked on entering (a pool stopped on leaving)."""
+    forked on entering (:func:`mecanum.experiments.workers.forked_map`; a pool stopped on leaving)."""
+    import functools
     import multiprocessing
 
     if workers > 1 and "fork" not in multiprocessing.get_all_start_methods():  # pragma: no cover - not Linux
@@ -438,40 +436,11 @@ def _blocks(plan: _Plan, workers: int):
         finally:
             gc.unfreeze()
         return
-    _PLAN[:] = [plan]
-    ctx = multiprocessing.get_context("fork")
-    started = ctx.SimpleQueue()  # each worker's pid as it starts: a replaced (dead) worker shows as one more
-    pool = ctx.Pool(workers, initializer=_worker_start, initargs=(os.getpid(), started))
-    try:
-        yield _watched(pool.imap(_worker_block, range(len(plan.blocks())), chunksize=1), started, workers)
-        pool.close()
-    except BaseException:
-        pool.terminate()
-        raise
-    finally:
-        pool.join()
-        _PLAN.clear()
+    from mecanum.experiments.workers import forked_map
 
-
-def _watched(results, started, workers: int, poll: float = 0.5):
-    """``results`` (a pool's imap) in order, failing instead of waiting forever when a worker died: the
-    pool starts a new worker in its place and never answers the lost block."""
-    import errno
-    import multiprocessing
-
-    pids: set = set()
-    while True:
-        try:
-            yield results.next(timeout=poll)
-        except StopIteration:
-            return
-        except multiprocessing.TimeoutError:
-            while not started.empty():
-                pids.add(started.get())
-            if len(pids) > workers:
-                raise OSError(errno.ECHILD, "bench: a worker process ended unexpectedly (killed, or out of "
-                                            "memory); nothing was written; --workers 1 runs the bench in one "
-                                            "process") from None
+    pairs = plan.blocks()
+    with forked_map(lambda i: _block(plan, *pairs[i]), len(pairs), workers, functools.partial(_quiet, plan)) as done:
+        yield done
 
 
 def _quiet(plan: _Plan) -> None:
@@ -480,21 +449,3 @@ def _quiet(plan: _Plan) -> None:
         _warm_up(plan.cfg, name, plan.warm, plan.cfg.bench.warmup_steps)
     gc.collect()
     gc.freeze()
-
-
-def _worker_start(parent: int, started) -> None:
-    import signal
-
-    from mecanum.analysis.drawing import die_with_parent
-
-    started.put(os.getpid())
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the bench, which stops the pool
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    die_with_parent(parent)
-    _quiet(_PLAN[0])
-
-
-def _worker_block(i: int):
-    plan = _PLAN[0]
-    return _block(plan, *plan.blocks()[i])
