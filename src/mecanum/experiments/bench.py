@@ -439,8 +439,25 @@ def _blocks(plan: _Plan, workers: int):
     from mecanum.experiments.workers import forked_map
 
     pairs = plan.blocks()
-    with forked_map(lambda i: _block(plan, *pairs[i]), len(pairs), workers, functools.partial(_quiet, plan)) as done:
-        yield done
+    _preload(plan)
+    gc.collect()  # and frozen: the workers' own collections do not walk (and copy) the inherited objects
+    gc.freeze()
+    try:
+        with forked_map(lambda i: _block(plan, *pairs[i]), len(pairs), workers,
+                        functools.partial(_quiet, plan)) as done:
+            yield done
+    finally:
+        gc.unfreeze()
+
+
+def _preload(plan: _Plan) -> None:
+    """Before the workers fork: one untimed step of every controller here, so what a controller loads once
+    (its imports: the MPC's osqp brings scipy.sparse, 0.17 s; lazily built tables) is loaded once and
+    inherited, not once in every worker; each worker still makes its whole warm-up (:func:`_quiet`).
+    Nothing with ``bench.warmup_steps = 0`` (docs/decisions.md#bench-warm-up)."""
+    if plan.cfg.bench.warmup_steps > 0:
+        for name in plan.matrix.controllers:
+            _warm_up(plan.cfg, name, plan.warm, 1)
 
 
 def _quiet(plan: _Plan) -> None:
