@@ -163,36 +163,3 @@ def test_a_forked_process_parses_with_its_own_fonts():
     assert os.waitstatus_to_exitcode(status) == 0
     again, _ = new_figure(figsize=(2, 2), dpi=100)
     assert again.canvas.get_renderer().mathtext_parser is parent  # shared within a process
-
-
-def _texts(fig):
-    ax = fig.subplots()
-    ax.set_title("two\nlines", fontsize=9)
-    ax.text(0.1, 0.5, "first line\nsecond line\nthird", family="monospace", fontsize=7)
-    ax.text(0.5, 0.2, "bold, one line", weight="bold", fontsize=11, linespacing=1.5)
-    ax.set_xlabel("x (m)\n(second line)")
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=130, bbox_inches="tight")
-    return buf.getvalue()
-
-
-def test_font_heights_are_those_matplotlib_reads_from_the_font(monkeypatch):
-    """The renderer gives Text._get_layout each font's ascent, descent and line gap (remembered): the bytes of
-    multi-line texts in several fonts, sizes and line spacings are a plain canvas' (and the memo is used)."""
-    monkeypatch.setattr(canvas, "_HEIGHTS", {})
-    plain = Figure(figsize=(4, 3))
-    FigureCanvasAgg(plain)
-    want = _texts(plain)
-    ours, _ = new_figure(figsize=(4, 3))
-    ours.clear()
-    assert _texts(ours) == want
-    assert len(canvas._HEIGHTS) >= 3  # monospace 7 pt, bold 11 pt, the axis labels ... at 130 dpi
-    again, _ = new_figure(figsize=(4, 3))
-    again.clear()
-    assert _texts(again) == want  # from memory
-    renderer, prop = again.canvas.get_renderer(), FontProperties(size=9)
-    renderer._get_font_height_metrics(prop)
-    known = len(canvas._HEIGHTS)
-    with matplotlib.rc_context({"font.sans-serif": ["DejaVu Sans Mono"]}):  # another font for the same properties
-        renderer._get_font_height_metrics(prop)
-    assert len(canvas._HEIGHTS) == known + 1

@@ -15,9 +15,7 @@ Two more savings, same bytes (docs/decisions.md#report-figures): the renderers s
 parser (matplotlib gives each its own, and caches parses per parser), one per setting of the
 ``mathtext.*`` rcParams (the parser's memo does not look at them), so a tick label such as
 ``$10^{1}$`` is laid out once, not once per renderer; and :func:`save_figure` finds a PNG's tight box
-from the figure's layout (``Figure.get_tightbbox``) without a whole layout-only draw before it. And the
-renderer gives ``Text._get_layout`` each font's ascent, descent and line gap from memory (matplotlib's hook
-for the PDF and PS renderers; without it every text's layout opens the font's tables again).
+from the figure's layout (``Figure.get_tightbbox``) without a whole layout-only draw before it.
 """
 
 from __future__ import annotations
@@ -34,7 +32,6 @@ _TEXT_RC = ("text.hinting", "text.hinting_factor", "text.kerning_factor", "font.
             "font.cursive", "font.fantasy", "font.monospace")
 _METRICS_MAX = 4096  # texts remembered (then forgotten all at once)
 _SIZES: dict = {}  # (text, font properties, dpi, _TEXT_RC values, fonts): (width, height, descent) in pixels
-_HEIGHTS: dict = {}  # (font properties, dpi, font lists, fonts): (ascent, descent, line gap) in pixels
 _PARSERS: dict = {}  # the mathtext.* rcParams' values: the renderers' shared MathTextParser
 if hasattr(os, "register_at_fork"):  # one per process: a parser's cached parses hold FreeType fonts whose
     os.register_at_fork(after_in_child=_PARSERS.clear)  # open file (and its offset) a forked child would
@@ -49,7 +46,7 @@ def _canvas_class():
         return _CANVAS[0]
     from matplotlib import rcParams
     from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
-    from matplotlib.font_manager import fontManager, findfont, get_font
+    from matplotlib.font_manager import fontManager, findfont
     from matplotlib.mathtext import MathTextParser
 
     sizes = _SIZES
@@ -77,24 +74,6 @@ def _canvas_class():
                 got = sizes[(s, prop.copy(), self.dpi, rc)] = super().get_text_width_height_descent(s, prop, ismath)
             return got
 
-        def _get_font_height_metrics(self, prop):
-            """(ascent, descent, line gap) of ``prop``'s font at this dpi, as ``Text._get_layout`` reads them from
-            the font's OS/2 or hhea table for every text it lays out when the renderer does not give them (this
-            hook is matplotlib's own, private, for the PDF and PS renderers): the same numbers, computed the same
-            way, once per process (docs/decisions.md#report-figures). Anything unexpected: (None, None, None),
-            and matplotlib reads them itself."""
-            key = (prop, self.dpi, *map(_hashable, map(rcParams.__getitem__, _TEXT_RC[3:])), len(fontManager.ttflist))
-            got = _HEIGHTS.get(key)
-            if got is None:
-                try:
-                    got = _font_heights(get_font(fontManager._find_fonts_by_props(prop)), prop, self.dpi)
-                except Exception:  # noqa: BLE001 - matplotlib's internals moved: it computes them itself
-                    return None, None, None
-                if len(_HEIGHTS) >= _METRICS_MAX:
-                    _HEIGHTS.clear()
-                _HEIGHTS[(prop.copy(), *key[1:])] = got
-            return got
-
     class Canvas(FigureCanvasAgg):
         _size = None
 
@@ -106,19 +85,6 @@ def _canvas_class():
 
     _CANVAS.append(Canvas)
     return Canvas
-
-
-def _font_heights(font, prop, dpi: float) -> tuple:
-    """What ``matplotlib.text.Text._get_layout`` computes from ``font``'s tables (the same operations in the
-    same order): (min ascent, min descent, line gap) in pixels, or Nones without either table."""
-    for table_name, linegap_key, ascent_key, descent_key in (
-            ("OS/2", "sTypoLineGap", "sTypoAscender", "sTypoDescender"), ("hhea", "lineGap", "ascent", "descent")):
-        table = font.get_sfnt_table(table_name)
-        if table is None:
-            continue
-        scale = 1 / font.get_sfnt_table("head")["unitsPerEm"] * prop.get_size_in_points() * dpi / 72
-        return table[ascent_key] * scale, -table[descent_key] * scale, table[linegap_key] * scale
-    return None, None, None
 
 
 def new_figure(nrows: int = 1, ncols: int = 1, *, figsize, dpi: float | None = None, **subplots_kw):
