@@ -13,6 +13,7 @@ paper's J equals row ``PAPER_TO_OURS[i]`` of :meth:`Robot.jacobian`.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -103,9 +104,10 @@ class Robot:
         for name in ("wheel_radius", "wheelbase", "track", "max_wheel_speed", "max_wheel_accel"):  # the ranges, from Python too
             object.__setattr__(self, name, check_field(RobotConfig, f"robot.{name}", getattr(self, name)))
 
-    @property
+    @functools.cached_property
     def lever(self) -> float:
-        """The rotation lever arm l = (L + d) / 2 in metres."""
+        """The rotation lever arm l = (L + d) / 2 in metres. (Computed once: a Robot is frozen, and the plant
+        and the inverse kinematics read it every step; docs/decisions.md#general-step-loop.)"""
         return 0.5 * (self.wheelbase + self.track)
 
     def jacobian(self) -> np.ndarray:
