@@ -95,8 +95,9 @@ class KinematicPlant:
 
         The arithmetic of :meth:`_twist` and of ``integrate_twist_scalar`` is written out on locals here and
         in :meth:`_lagged` (no call, no tuple per (sub-)step; ``-s0 + s1`` as ``s1 - s0``, the same IEEE
-        operation, once for vy and omega; omega * dt once for the turn and the heading): the same operations
-        in the same order, tested bit for bit against those functions (tests/test_plant_copies.py)."""
+        operation, once for vy and omega; omega * dt once for the turn and the heading; the heading's
+        ``fmod`` only outside [0, 2 pi), where it is not the identity): the same operations in the same
+        order, tested bit for bit against those functions (tests/test_plant_copies.py)."""
         x, y, phi = self.pose
         if self.pushes:
             while self._next_push < len(self.pushes) and self.pushes[self._next_push][0] <= self.t + 1e-12:
@@ -134,9 +135,11 @@ class KinematicPlant:
                 dyr = vy * dt
             c = cos(phi)
             s = sin(phi)
-            p = fmod(phi + g + _PI, _TWO_PI)
-            if p < 0.0:
-                p += _TWO_PI
+            p = phi + g + _PI
+            if not 0.0 <= p < _TWO_PI:  # (fmod of a number in [0, 2 pi) is that number: no call)
+                p = fmod(p, _TWO_PI)
+                if p < 0.0:
+                    p += _TWO_PI
             p -= _PI
             if p <= -_PI:
                 p += _TWO_PI
@@ -150,7 +153,9 @@ class KinematicPlant:
     def _lagged(self, x, y, phi, wheels, dt):
         """The lagged wheels over one step in ``substeps`` pose sub-steps (exact first-order wheel
         response, mid-point wheel speeds per sub-step); updates the wheel state, returns the pose.
-        (Written out as :meth:`step`'s ideal-wheel case is; one statement per value, no tuples.)"""
+        (Written out as :meth:`step`'s ideal-wheel case is; one statement per value, no tuples; the functions
+        and constants the sub-steps use in locals.)"""
+        sin_, cos_, fmod_, pi, two_pi = sin, cos, fmod, _PI, _TWO_PI
         exact = self.exact
         n = self.substeps
         h = dt / n
@@ -169,6 +174,10 @@ class KinematicPlant:
             m1 = 0.5 * (w1 + n1)
             m2 = 0.5 * (w2 + n2)
             m3 = 0.5 * (w3 + n3)
+            w0 = n0
+            w1 = n1
+            w2 = n2
+            w3 = n3
             t0 += m0 * h
             t1 += m1 * h
             t2 += m2 * h
@@ -186,26 +195,24 @@ class KinematicPlant:
                     a = 1.0 - g * g / 6.0
                     b = g / 2.0 - g * g * g / 24.0
                 else:
-                    a = sin(g) / g
-                    b = (1.0 - cos(g)) / g
+                    a = sin_(g) / g
+                    b = (1.0 - cos_(g)) / g
                 dxr = (a * vx - b * vy) * h
                 dyr = (b * vx + a * vy) * h
             else:
                 dxr = vx * h
                 dyr = vy * h
-            c = cos(phi)
-            s = sin(phi)
-            p = fmod(phi + g + _PI, _TWO_PI)
-            if p < 0.0:
-                p += _TWO_PI
-            p -= _PI
-            if p <= -_PI:
-                p += _TWO_PI
+            c = cos_(phi)
+            s = sin_(phi)
+            p = phi + g + pi
+            if not 0.0 <= p < two_pi:  # (as in step)
+                p = fmod_(p, two_pi)
+                if p < 0.0:
+                    p += two_pi
+            p -= pi
+            if p <= -pi:
+                p += two_pi
             x, y, phi = x + c * dxr - s * dyr, y + s * dxr + c * dyr, p
-            w0 = n0
-            w1 = n1
-            w2 = n2
-            w3 = n3
         self._w = (w0, w1, w2, w3)
         self._theta = [t0, t1, t2, t3]
         return x, y, phi
