@@ -9,6 +9,7 @@ was written with those calls. ``stack_flat`` packs the log with ``struct`` inste
 from __future__ import annotations
 
 import math
+import re
 import struct
 
 import numpy as np
@@ -91,7 +92,9 @@ def _wheel_draws(rng, n: int) -> list:
 def test_plant_step_is_its_calls_bit_for_bit(integrator, lag_tau, radii):
     rng = np.random.default_rng([len(integrator), int(lag_tau * 100), radii is None])
     pushes = [(0.05, 0.01, -0.02), (0.3, -0.05, 0.0)]
-    for start in [(0.0, 0.0, 0.0), (1.5, -2.0, math.pi), (0.2, 0.1, -math.pi + 1e-9), (0.0, 0.0, 3.14159)]:
+    edges = [-math.pi, math.nextafter(-math.pi, 0), math.nextafter(math.pi, 0), -0.0, math.nan]  # the wrap's edges
+    for start in [(0.0, 0.0, 0.0), (1.5, -2.0, math.pi), (0.2, 0.1, -math.pi + 1e-9), (0.0, 0.0, 3.14159),
+                  *((0.1, -0.1, e) for e in edges)]:
         fast, slow = (KinematicPlant(Robot(), integrator, radii, lag_tau, pushes) for _ in range(2))
         fast.reset(start)
         slow.reset(start)
@@ -199,3 +202,71 @@ def test_reference_law_error_gains_is_their_call():
             if rng.random() < 0.2:
                 e[rng.integers(3)] = [0.0, -0.0, math.nan, math.inf][rng.integers(4)]
             assert _outcome(fast.law, 1.0, *e, ref) == _outcome(slow.law, 1.0, *e, ref)
+
+
+class _Odd:
+    """A user's controller logging 2 columns whose row at step ``at`` is ``row`` (else two floats)."""
+
+    name = "odd"
+    log_columns = ("a", "b")
+
+    def __init__(self, at: int, row):
+        self.at, self.row, self.k = at, row, 0
+
+    def reset(self, trajectory, robot):
+        self.k = 0
+
+    def command(self, k, t, pose, ref):
+        self.k = k
+        return ref[3], ref[4], ref[5]
+
+    def log_values(self):
+        return self.row if self.k == self.at else (float(self.k), -0.0)
+
+
+def _stepped(sim) -> list:
+    """The flat log of ``sim`` run by ``Simulation.step``, step after step (the rows as step() gives them)."""
+    sim.reset(0)
+    flat = []
+    while not sim.done:
+        flat.extend(sim.step()[0])
+    return flat
+
+
+@pytest.mark.parametrize("at", [0, 5, 256, 700])
+@pytest.mark.parametrize("row", [(None, 1.0), ("1.5", 2), (np.float32(0.1), 2**70), (1.0,), ()])
+def test_run_packs_its_rows_as_stack_flat_of_the_steps(at, row):
+    """Simulation.run packs each row as it is made (RowLog); a row struct refuses (None, a str, another width)
+    turns the log into the flat list from there on: the array (or the error) is stack_flat's of step()'s rows."""
+    from mecanum import make_trajectory
+    from mecanum.paths import get
+    from mecanum.sim.loop import Simulation
+
+    traj = make_trajectory(get("circle"), "paper", dt=0.025)  # 841 steps: four blocks of the run's loop
+    robot = Robot()
+    sim = Simulation(traj, _Odd(at, row), KinematicPlant(robot, lag_tau=0.05), robot, noise=(0.01, 0.02))
+    n, width = len(traj.references()) - 1, len(sim.controller.log_columns) + 32
+    assert n > 700
+    try:
+        want = stack_flat(_stepped(sim), n, width)
+    except ValueError as exc:
+        with pytest.raises(ValueError, match=re.escape(str(exc))):
+            sim.run(0)
+        return
+    got = sim.run(0)
+    assert got.data.tobytes() == want.tobytes() and got.data.shape == (n, width)
+
+
+def test_robot_lever_computed_once_is_the_formula():
+    """``Robot.lever`` is cached on the (frozen) Robot: the same value, and equality, hashing, pickling and
+    ``dataclasses.replace`` are as for a Robot without it."""
+    import dataclasses
+    import pickle
+
+    a, b = Robot(), Robot()
+    assert _bits([a.lever]) == _bits([0.5 * (a.wheelbase + a.track)])
+    assert a == b and hash(a) == hash(b) and pickle.loads(pickle.dumps(a)) == b
+    c = dataclasses.replace(a, track=0.5)
+    assert _bits([c.lever]) == _bits([0.5 * (0.316 + 0.5)]) and c != a
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        a.lever = 1.0

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import csv
 import math
-import struct
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +32,7 @@ from mecanum.model.geometry import wrap_angle_like_scalar
 from mecanum.plants import FIELD_DOC, PLANTS
 from mecanum.sensors import FIELD_DOC as SENSOR_DOC
 from mecanum.sensors import SENSORS
+from mecanum.sim.rows import RowLog, stack_flat  # noqa: F401 (stack_flat: where it was)
 from mecanum.sim.stepper import advance, pose_error_message, pose_problem
 
 __all__ = ["Simulation", "Result", "simulate", "BASE_COLUMNS", "CANCEL_EVERY", "PoseError", "STATUS",
@@ -132,20 +132,6 @@ class Result:
 #: What became of a rollout, one vocabulary for every loop and report: finished, network diverged
 #: (guard "stop"), measured pose non-finite or jumped (on_bad_pose "stop"), plant failed.
 STATUS = ("ok", "diverged", "pose_error", "plant_error")
-
-
-def stack_flat(flat: list, n: int, width: int) -> np.ndarray:
-    """The (n, width) array of n log rows given row after row in ``flat`` (:func:`mecanum.sim.stepper.advance`'s
-    list); a ValueError when a part's log values are not one per name of its ``log_columns``."""
-    if len(flat) != n * width:
-        raise ValueError(f"simulation: the log has {len(flat)} values for {n} steps of {width} columns: the "
-                         "controller's and the plant's log_values() must give one value per name of their log_columns")
-    buf = bytearray(8 * n * width)  # packed as C doubles by struct: twice as fast as np.fromiter, the same doubles
-    try:
-        struct.pack_into(f"{n * width}d", buf, 0, *flat)
-    except struct.error:  # a value struct does not take as a double (None, a numeric str): numpy's conversion
-        return np.array(flat, dtype=float).reshape(n, width)
-    return np.frombuffer(buf).reshape(n, width)
 
 
 def failure_status(exc: BaseException) -> str:
@@ -306,11 +292,11 @@ class Simulation:
 
         loop = plan(self) if self.fused else None
         if loop is None:
-            flat: list[float] = []  # the rows' values, row after row
+            log = RowLog(n, len(cols))  # the rows' values, packed row by row
             for k0 in range(0, n, CANCEL_EVERY):  # the steps in blocks: one look at ``cancel`` per block
                 look(k0)
-                advance(self, min(CANCEL_EVERY, n - k0), flat)
-            data = stack_flat(flat, n, len(cols))
+                advance(self, min(CANCEL_EVERY, n - k0), log)
+            data = log.array()
         else:
             data = loop.assemble(cols, *loop.run(self.step, look, CANCEL_EVERY))
         info = {"controller": getattr(self.controller, "name", type(self.controller).__name__),

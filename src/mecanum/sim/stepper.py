@@ -14,6 +14,7 @@ numbers are the same bit for bit.
 from __future__ import annotations
 
 import math
+import struct
 import time
 from math import cos, fmod, sin
 
@@ -22,6 +23,7 @@ from mecanum.model.geometry import wrap_angle_scalar
 from mecanum.model.robot import Robot, saturate_wheels
 from mecanum.plants.kinematic import KinematicPlant
 from mecanum.sensors.truth import TruthSensor
+from mecanum.sim.rows import RowLog
 
 __all__ = ["advance", "pose_problem", "pose_error_message"]
 
@@ -101,20 +103,48 @@ def _parts(sim) -> tuple:
             *_wheels(sim.robot))
 
 
-def advance(sim, n: int, out: list | None = None) -> list:
-    """Take the next ``n`` control steps of ``sim`` (a Simulation, reset); append their log rows' values to
-    ``out`` (a new list when None), row after row, and return it (flat: ``struct`` packs it in one call).
-    The simulation's state (step, true pose, last measured pose, last good position) is written back
-    when it returns or raises (PoseError, DivergenceError, PlantError, ...), as after the steps done."""
+def _sink(out):
+    """(what :func:`advance` returns, the list extend of its rows or None, the RowLog's pack, buffer, offset
+    and row size or Nones) for ``out``: None (a new list), a list, or a :class:`~mecanum.sim.rows.RowLog`."""
+    if type(out) is not RowLog:
+        flat = [] if out is None else out
+        return flat, flat.extend, None, None, 0, 0
+    if out.pack is None:  # (spilled in an earlier block: the flat list goes on)
+        return out, out.flat.extend, None, None, 0, 0
+    return out, None, out.pack, out.buf, out.offset, out.size
+
+
+def _held(ctl_log, ctl) -> tuple:
+    """A held bad pose's command, wheel speeds, fault flag and controller log values (see :func:`advance`)."""
+    return 0.0, 0.0, 0.0, (0.0, 0.0, 0.0, 0.0), 1.0, ctl_log() or (0.0,) * len(ctl.log_columns)
+
+
+def _write_back(sim, k: int, pose, measured, good, log: RowLog | None, offset: int, rewind) -> None:
+    """:func:`advance`'s state into ``sim`` (and the packed length into ``log``, a RowLog still packing).
+    ``rewind``: None, or (the generator, its state before the block's pre-drawn noise (:func:`_predraw`), the
+    steps that took theirs) when the block stopped early: the generator is left as if drawn step by step (the
+    step that raised drew its noise before the pose check)."""
+    sim.k, sim.pose, sim.measured, sim._good = k, pose, measured, good
+    if log is not None:
+        log.offset = offset
+    if rewind is not None:
+        rng, state, used = rewind
+        rng.bit_generator.state = state
+        rng.standard_normal((used, 3))
+
+
+def advance(sim, n: int, out: list | RowLog | None = None) -> list | RowLog:
+    """Take the next ``n`` control steps of ``sim`` (a Simulation, reset); give their log rows' values, row after
+    row, to ``out``: a list (a new one when None; flat) or a :class:`~mecanum.sim.rows.RowLog` (each row packed);
+    return it. The simulation's state (step, true pose, last measured pose, last good position) is written
+    back when it returns or raises (PoseError, DivergenceError, ...), as after the steps done."""
     (ctl, plant, rng, sensor, refs, speeds, dt, command, ctl_log, plant_log, plant_step, noise, hold, j2, motion,
      sxy, sphi, timed, ns, stamp, ik, lever, inv_r, wmax) = _parts(sim)
     nxt, pose, measured = sim.k, sim.pose, sim.measured
-    seen = sim._good is not None  # a good position so far: (gx, gy), the last one (the tuple built at the end)
-    gx, gy = sim._good if seen else (0.0, 0.0)
+    seen, (gx, gy) = sim._good is not None, sim._good or (0.0, 0.0)  # a good position so far: the last one
     draws, state, first = _predraw(sim, n)
     used = 0  # of the pre-drawn steps' noise, how many steps have taken theirs
-    flat = [] if out is None else out
-    ext = flat.extend
+    flat, ext, pack, buf, off, size = _sink(out)
     try:
         for k in range(nxt, nxt + n):
             t = k * dt
@@ -156,10 +186,7 @@ def advance(sim, n: int, out: list | None = None) -> list:
             elif not hold:
                 raise PoseError(pose_error_message(k, x, y, phi, problem), step=k, t=k * dt)
             else:  # hold: nothing computed from a bad pose reaches the wheels
-                vx = vy = om = 0.0
-                w = (0.0, 0.0, 0.0, 0.0)
-                fault = 1.0
-                ctl_vals = ctl_log() or (0.0,) * len(ctl.log_columns)
+                vx, vy, om, w, fault, ctl_vals = _held(ctl_log, ctl)
             x, y, phi = pose  # 4. the log row of the true pose before acting
             ex, ey = ref[0] - x, ref[1] - y
             eph = fmod(ref[2] - phi + _PI, _TWO_PI)  # wrap_angle_scalar
@@ -169,15 +196,20 @@ def advance(sim, n: int, out: list | None = None) -> list:
             if eph <= -_PI:
                 eph += _TWO_PI
             c, s = cos(phi), sin(phi)
-            ext((t, x, y, phi, ref[0], ref[1], ref[2], speeds[k], ref[5], ref[3], ref[4], ex, ey, eph,
-                 c * ex + s * ey, -s * ex + c * ey, eph, vx, vy, om, *w, fault, *measured, *ctl_vals,
-                 *plant_log()))
+            row = (t, x, y, phi, ref[0], ref[1], ref[2], speeds[k], ref[5], ref[3], ref[4], ex, ey, eph,
+                   c * ex + s * ey, -s * ex + c * ey, eph, vx, vy, om, *w, fault, *measured, *ctl_vals, *plant_log())
+            if pack is None:
+                ext(row)
+            else:
+                try:
+                    pack(buf, off, *row)
+                    off += size
+                except struct.error:  # a value that is no number, or a row of another width: flat from here on
+                    pack, ext = None, flat.spill(off).extend
+                    ext(row)
             pose = plant_step(w, dt)  # 5. the plant
             nxt = k + 1
     finally:
-        sim.k, sim.pose, sim.measured = nxt, pose, measured
-        sim._good = (gx, gy) if seen else None
-        if draws is not None and used < n:  # stopped early: the generator as if drawn step by step (the
-            rng.bit_generator.state = state  # step that raised drew its noise before the pose check)
-            rng.standard_normal((used, 3))
+        _write_back(sim, nxt, pose, measured, (gx, gy) if seen else None, flat if pack is not None else None, off,
+                    (rng, state, used) if draws is not None and used < n else None)
     return flat
