@@ -270,3 +270,24 @@ def test_robot_lever_computed_once_is_the_formula():
     assert _bits([c.lever]) == _bits([0.5 * (0.316 + 0.5)]) and c != a
     with pytest.raises(dataclasses.FrozenInstanceError):
         a.lever = 1.0
+
+
+def test_the_runs_generator_is_as_before():
+    """``Simulation.rng`` is made when first used (default_rng(0) before any reset), and a truth sensor's reset
+    counts its spawn without making the child generator it would not use: later spawns get the same seeds."""
+    from mecanum import make_trajectory
+    from mecanum.paths import get
+    from mecanum.sensors.truth import TruthSensor
+    from mecanum.sim.loop import Simulation
+
+    traj = make_trajectory(get("circle"), "paper")
+    robot = Robot()
+    fresh = Simulation(traj, _Odd(-1, ()), KinematicPlant(robot), robot, sensor=TruthSensor())
+    assert fresh.rng.bit_generator.state == np.random.default_rng(0).bit_generator.state
+    sim = Simulation(traj, _Odd(-1, ()), KinematicPlant(robot), robot, noise=(0.01, 0.0), sensor=TruthSensor())
+    sim.run(7)
+    want = np.random.default_rng(7)
+    want.spawn(1)  # the sensor's, at reset
+    want.standard_normal((len(traj.references()) - 1, 3))  # the noise
+    assert sim.rng.bit_generator.state == want.bit_generator.state
+    assert sim.rng.spawn(2)[1].random(3).tolist() == want.spawn(2)[1].random(3).tolist()

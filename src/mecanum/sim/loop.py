@@ -32,6 +32,7 @@ from mecanum.model.geometry import wrap_angle_like_scalar
 from mecanum.plants import FIELD_DOC, PLANTS
 from mecanum.sensors import FIELD_DOC as SENSOR_DOC
 from mecanum.sensors import SENSORS
+from mecanum.sensors.truth import TruthSensor
 from mecanum.sim.rows import RowLog, stack_flat  # noqa: F401 (stack_flat: where it was)
 from mecanum.sim.stepper import advance, pose_error_message, pose_problem
 
@@ -245,8 +246,20 @@ class Simulation:
         self.k = 0
         self.pose = (0.0, 0.0, 0.0)
         self.measured = self.pose  # the last measured pose (m, m, rad)
-        self.rng = np.random.default_rng(0)
+        self._rng = None  # (rng: default_rng(0) until the first reset, made when first asked for)
         self._ns: list[int] = []
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """The run's generator: ``default_rng(seed)`` of the last :meth:`reset`; before any, ``default_rng(0)``,
+        made when first used (a bench rollout resets first: 30 us a simulation not spent)."""
+        if self._rng is None:
+            self._rng = np.random.default_rng(0)
+        return self._rng
+
+    @rng.setter
+    def rng(self, rng) -> None:
+        self._rng = rng
 
     def reset(self, seed: int = 0):
         """Reset controller, plant and noise generator; return the initial true pose."""
@@ -255,7 +268,10 @@ class Simulation:
         start = self.initial_pose if self.initial_pose is not None else (r0[0], r0[1], r0[2])
         self.controller.reset(self.trajectory, self.robot)
         self.pose = tuple(self.plant.reset(start, self.rng))
-        if self.sensor is not None:
+        if type(self.sensor) is TruthSensor:  # it draws nothing: the spawn's count only, not the child generator
+            self.rng.bit_generator.seed_seq.spawn(1)  # (what Generator.spawn counts: later spawns' seeds stay)
+            self.sensor.reset(self.pose)
+        elif self.sensor is not None:
             self.sensor.reset(self.pose, self.rng.spawn(1)[0])
         self._good = None
         self._ns = []
