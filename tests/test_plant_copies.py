@@ -291,3 +291,45 @@ def test_the_runs_generator_is_as_before():
     want.standard_normal((len(traj.references()) - 1, 3))  # the noise
     assert sim.rng.bit_generator.state == want.bit_generator.state
     assert sim.rng.spawn(2)[1].random(3).tolist() == want.spawn(2)[1].random(3).tolist()
+
+
+class _Headings:
+    """A user's plant that puts the robot at the headings given, one a step (x, y fixed)."""
+
+    log_columns = ()
+
+    def __init__(self, phis):
+        self.phis, self.k = phis, 0
+
+    def reset(self, pose, rng=None):
+        self.k = 0
+        return (0.0, 0.0, self.phis[0])
+
+    def step(self, wheels, dt):
+        self.k += 1
+        return (0.0, 0.0, self.phis[self.k % len(self.phis)])
+
+    def log_values(self):
+        return ()
+
+
+def test_the_logs_heading_error_is_wrap_angle_scalar():
+    """advance's log wraps phi_d - phi inline, with fmod only outside [0, 2 pi): wrap_angle_scalar's doubles."""
+    from mecanum import make_trajectory
+    from mecanum.model.geometry import wrap_angle_scalar
+    from mecanum.paths import get
+    from mecanum.sim.loop import Simulation
+
+    traj = make_trajectory(get("circle"), "paper")
+    refs = traj.references()
+    rng = np.random.default_rng(11)
+    pi = math.pi
+    phis = []
+    for phd in (r[2] for r in refs[:-1]):  # headings that put phi_d - phi + pi at 0, 2 pi and either side of them
+        for off in (pi, -pi, math.nextafter(pi, 0), math.nextafter(-pi, 0), math.nextafter(pi, 4), 0.0, -0.0, 1e-300):
+            phis.append(phd + off)
+    phis = phis[:150] + rng.normal(0.0, 10.0, 50).tolist() + [math.nan] + phis[150:]
+    robot = Robot()
+    res = Simulation(traj, _Odd(-1, ()), _Headings(phis), robot, on_bad_pose="hold", max_pose_jump=1e6).run(0)
+    want = [wrap_angle_scalar(r[2] - p) for r, p in zip(refs, res["phi"].tolist())]
+    assert _bits(res["ephi"]) == _bits(want) and _bits(res["ephir"]) == _bits(want)

@@ -151,8 +151,7 @@ def advance(sim, n: int, out: list | RowLog | None = None) -> list | RowLog:
             ref = refs[k]
             x, y, phi = pose  # 1. the measured pose (the sensor's, plus the noise)
             if sensor is not None:
-                angles = plant.wheel_angles() if sensor.uses_wheels else None
-                x, y, phi = sensor.measure(pose, angles, dt)
+                x, y, phi = sensor.measure(pose, plant.wheel_angles() if sensor.uses_wheels else None, dt)
             if noise is not None:
                 if draws is not None:
                     z = draws[k - first]
@@ -161,10 +160,8 @@ def advance(sim, n: int, out: list | RowLog | None = None) -> list | RowLog:
                     z = rng.standard_normal(3)
                 x, y, phi = x + sxy * z[0], y + sxy * z[1], wrap_angle_scalar(phi + sphi * z[2])
             measured = (x, y, phi)
-            if seen and (x - gx) * (x - gx) + (y - gy) * (y - gy) <= j2 and phi - phi == 0.0:
-                problem = None  # (finite and not jumped: pose_problem's tests, without the call)
-            else:
-                problem = pose_problem(x, y, phi, (gx, gy) if seen else None, j2, motion)
+            problem = (None if seen and (x - gx) * (x - gx) + (y - gy) * (y - gy) <= j2 and phi - phi == 0.0
+                       else pose_problem(x, y, phi, (gx, gy) if seen else None, j2, motion))  # (its tests inline first)
             if problem is None:
                 seen = True
                 gx, gy = x, y
@@ -189,9 +186,11 @@ def advance(sim, n: int, out: list | RowLog | None = None) -> list | RowLog:
                 vx, vy, om, w, fault, ctl_vals = _held(ctl_log, ctl)
             x, y, phi = pose  # 4. the log row of the true pose before acting
             ex, ey = ref[0] - x, ref[1] - y
-            eph = fmod(ref[2] - phi + _PI, _TWO_PI)  # wrap_angle_scalar
-            if eph < 0.0:
-                eph += _TWO_PI
+            eph = ref[2] - phi + _PI  # wrap_angle_scalar (its fmod only outside [0, 2 pi), as the plant's step)
+            if not 0.0 <= eph < _TWO_PI:
+                eph = fmod(eph, _TWO_PI)
+                if eph < 0.0:
+                    eph += _TWO_PI
             eph -= _PI
             if eph <= -_PI:
                 eph += _TWO_PI
