@@ -6,8 +6,8 @@ plant's step), written once as a loop over steps on local variables: attribute l
 check's call and the robot's IK call are done once per call of :func:`advance` instead of once per step
 (docs/decisions.md#general-step-loop). ``Simulation.step`` is ``tuple(advance(sim, 1))``; ``Simulation.run``
 (where the fused loop does not apply, e.g. the bench, which times every command) advances a block of
-:data:`~mecanum.sim.loop.CANCEL_EVERY` steps per call into one flat list of the rows' values
-(:func:`~mecanum.sim.loop.stack_flat` packs it). The operations and their order are the step's, so the
+:data:`~mecanum.sim.loop.CANCEL_EVERY` steps per call, each row packed into the run's
+:class:`~mecanum.sim.rows.RowLog` as it is made. The operations and their order are the step's, so the
 numbers are the same bit for bit.
 """
 
