@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import csv
 import math
-import struct
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +32,8 @@ from mecanum.model.geometry import wrap_angle_like_scalar
 from mecanum.plants import FIELD_DOC, PLANTS
 from mecanum.sensors import FIELD_DOC as SENSOR_DOC
 from mecanum.sensors import SENSORS
+from mecanum.sensors.truth import TruthSensor
+from mecanum.sim.rows import RowLog, stack_flat  # noqa: F401 (stack_flat: where it was)
 from mecanum.sim.stepper import advance, pose_error_message, pose_problem
 
 __all__ = ["Simulation", "Result", "simulate", "BASE_COLUMNS", "CANCEL_EVERY", "PoseError", "STATUS",
@@ -132,20 +133,6 @@ class Result:
 #: What became of a rollout, one vocabulary for every loop and report: finished, network diverged
 #: (guard "stop"), measured pose non-finite or jumped (on_bad_pose "stop"), plant failed.
 STATUS = ("ok", "diverged", "pose_error", "plant_error")
-
-
-def stack_flat(flat: list, n: int, width: int) -> np.ndarray:
-    """The (n, width) array of n log rows given row after row in ``flat`` (:func:`mecanum.sim.stepper.advance`'s
-    list); a ValueError when a part's log values are not one per name of its ``log_columns``."""
-    if len(flat) != n * width:
-        raise ValueError(f"simulation: the log has {len(flat)} values for {n} steps of {width} columns: the "
-                         "controller's and the plant's log_values() must give one value per name of their log_columns")
-    buf = bytearray(8 * n * width)  # packed as C doubles by struct: twice as fast as np.fromiter, the same doubles
-    try:
-        struct.pack_into(f"{n * width}d", buf, 0, *flat)
-    except struct.error:  # a value struct does not take as a double (None, a numeric str): numpy's conversion
-        return np.array(flat, dtype=float).reshape(n, width)
-    return np.frombuffer(buf).reshape(n, width)
 
 
 def failure_status(exc: BaseException) -> str:
@@ -259,8 +246,20 @@ class Simulation:
         self.k = 0
         self.pose = (0.0, 0.0, 0.0)
         self.measured = self.pose  # the last measured pose (m, m, rad)
-        self.rng = np.random.default_rng(0)
+        self._rng = None  # (rng: default_rng(0) until the first reset, made when first asked for)
         self._ns: list[int] = []
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """The run's generator: ``default_rng(seed)`` of the last :meth:`reset`; before any, ``default_rng(0)``,
+        made when first used (a bench rollout resets first: 30 us a simulation not spent)."""
+        if self._rng is None:
+            self._rng = np.random.default_rng(0)
+        return self._rng
+
+    @rng.setter
+    def rng(self, rng) -> None:
+        self._rng = rng
 
     def reset(self, seed: int = 0):
         """Reset controller, plant and noise generator; return the initial true pose."""
@@ -269,7 +268,10 @@ class Simulation:
         start = self.initial_pose if self.initial_pose is not None else (r0[0], r0[1], r0[2])
         self.controller.reset(self.trajectory, self.robot)
         self.pose = tuple(self.plant.reset(start, self.rng))
-        if self.sensor is not None:
+        if type(self.sensor) is TruthSensor:  # it draws nothing: the spawn's count only, not the child generator
+            self.rng.bit_generator.seed_seq.spawn(1)  # (what Generator.spawn counts: later spawns' seeds stay)
+            self.sensor.reset(self.pose)
+        elif self.sensor is not None:
             self.sensor.reset(self.pose, self.rng.spawn(1)[0])
         self._good = None
         self._ns = []
@@ -306,11 +308,11 @@ class Simulation:
 
         loop = plan(self) if self.fused else None
         if loop is None:
-            flat: list[float] = []  # the rows' values, row after row
+            log = RowLog(n, len(cols))  # the rows' values, packed row by row
             for k0 in range(0, n, CANCEL_EVERY):  # the steps in blocks: one look at ``cancel`` per block
                 look(k0)
-                advance(self, min(CANCEL_EVERY, n - k0), flat)
-            data = stack_flat(flat, n, len(cols))
+                advance(self, min(CANCEL_EVERY, n - k0), log)
+            data = log.array()
         else:
             data = loop.assemble(cols, *loop.run(self.step, look, CANCEL_EVERY))
         info = {"controller": getattr(self.controller, "name", type(self.controller).__name__),
