@@ -2,6 +2,7 @@
 fused closed loop give the general code's numbers bit for bit, keep the guard's guarantee, and are taken
 where they should be."""
 
+import itertools
 import math
 import struct
 
@@ -35,12 +36,12 @@ def pair(params, gains=((3.0, 3.0, 3.0), (5.0, 5.0, 5.0)), lr=1.0, **kw):
 finite = st.floats(-2.0, 2.0, allow_nan=False)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=120, deadline=None)
 @given(st.integers(0, 2**31 - 1), st.sampled_from(["zeros", "sym", "random"]), st.sampled_from(["robot", "world"]),
-       st.floats(0.0, 3.0), st.booleans())
-def test_command_equals_general_code(seed, start, frame, lr, exact_hits):
+       st.floats(0.0, 3.0), st.booleans(), st.sampled_from(["act-then-learn", "learn-then-act"]))
+def test_command_equals_general_code(seed, start, frame, lr, exact_hits, order):
     """command() through a kernel: the same twist, log values and parameters as the general code, step
-    after step (the symmetric kernel from symmetric starts), signed zeros included."""
+    after step (the symmetric kernel from symmetric starts), signed zeros included, in either order."""
     rng = np.random.default_rng(seed)
     if start == "zeros":
         p = [0.0] * 24
@@ -48,7 +49,8 @@ def test_command_equals_general_code(seed, start, frame, lr, exact_hits):
         p = nn_fused.expand((rng.standard_normal(10) * 0.5).tolist())
     else:
         p = (rng.standard_normal(24) * 0.5).tolist()
-    fast, general = pair(p, ((1.0, 2.0, 3.0), (0.5, 4.0, 0.0)), lr=lr, input_frame=frame, guard="fallback")
+    fast, general = pair(p, ((1.0, 2.0, 3.0), (0.5, 4.0, 0.0)), lr=lr, input_frame=frame, guard="fallback",
+                         order=order)
     for k in range(30):
         ref = tuple((rng.standard_normal(6) * 0.5).tolist())
         pose = ref[:3] if exact_hits and k % 3 == 0 else tuple((np.array(ref[:3]) + rng.standard_normal(3) * 0.2))
@@ -59,7 +61,9 @@ def test_command_equals_general_code(seed, start, frame, lr, exact_hits):
         assert bits(fast.log_values()) == bits(general.log_values())
         assert bits(fast.net.params) == bits(general.net.params)
     assert fast.guard_events == general.guard_events
-    assert (fast._plan[0] is nn_fused.kernel_sym) == (start != "random")  # the kernel that ran
+    kernels = (nn_fused.kernel_sym_lf, nn_fused.kernel_full_lf) if order == "learn-then-act" else \
+        (nn_fused.kernel_sym, nn_fused.kernel_full)
+    assert fast._plan[0] is kernels[start == "random"]  # the kernel that ran
     assert general._plan is None
 
 
@@ -79,19 +83,20 @@ def test_symmetric_states():
 
 @settings(max_examples=300, deadline=None)
 @given(st.integers(0, 2**31 - 1), st.floats(1e-3, 1e3), st.floats(1e-3, 1e3), st.floats(0.5, 1.0 + 1e-6),
-       st.booleans())
-def test_kernel_guard_is_sufficient(seed, ob, wb, scale, sym):
-    """Whenever a kernel's ``ok`` passes, the exact guard passes: every |u_n| within the output bound and
-    every updated weight finite and within the weight bound (states drawn up to the bounds)."""
+       st.booleans(), st.booleans())
+def test_kernel_guard_is_sufficient(seed, ob, wb, scale, sym, lf):
+    """Whenever a kernel's ``ok`` passes, the exact guard passes: every |u_n| applied within the output bound
+    and every updated weight finite and within the weight bound (states drawn up to the bounds)."""
     rng = np.random.default_rng(seed)
     ctl = NeuralController(3, 1.0, None, None, weight_bound=wb, output_bound=ob)
     q = (rng.uniform(-1, 1, 10) * wb * scale / math.sqrt(10)).tolist()
     state = tuple(q) if sym else nn_fused.expand(q)
     x = rng.standard_normal(5) * scale
     ob2, wbm = nn_fused.bounds(ob, wb)
-    kern = nn_fused.kernel_sym if sym else nn_fused.kernel_full
-    new, u0, u1, u2, *_, ok = kern(state, float(rng.uniform(0, 2)), nn_fused.gains(ErrorGains()), *x.tolist(),
-                                   0.3, 0.0, 0.1, ob2, wbm)
+    kern = ((nn_fused.kernel_sym_lf, nn_fused.kernel_full_lf) if lf else
+            (nn_fused.kernel_sym, nn_fused.kernel_full))[not sym]
+    new, u0, u1, u2, _, _, _, ok, *_ = kern(state, float(rng.uniform(0, 2)), nn_fused.gains(ErrorGains()),
+                                            *x.tolist(), 0.3, 0.0, 0.1, ob2, wbm)
     if ok:
         assert ctl._ok((u0, u1, u2), nn_fused.expand(new) if sym else new)
 
@@ -101,15 +106,16 @@ def test_kernel_guard_rejects_what_the_guard_rejects():
     g = nn_fused.gains(ErrorGains())
     for bad in (math.nan, math.inf, 1.0000001, -1.0000001):
         q = (0.1,) * 9 + (bad,)
-        assert not nn_fused.kernel_sym(q, 0.0, g, 0.1, 0.1, 0.1, 0.1, 0.1, 0.3, 0.0, 0.1, ob2, wbm)[-1]
-        assert not nn_fused.kernel_full(nn_fused.expand(q), 0.0, g, 0.1, 0.1, 0.1, 0.1, 0.1, 0.3, 0.0, 0.1,
-                                        ob2, wbm)[-1]
+        for sym, full in ((nn_fused.kernel_sym, nn_fused.kernel_full),
+                          (nn_fused.kernel_sym_lf, nn_fused.kernel_full_lf)):
+            assert not sym(q, 0.0, g, 0.1, 0.1, 0.1, 0.1, 0.1, 0.3, 0.0, 0.1, ob2, wbm)[7]
+            assert not full(nn_fused.expand(q), 0.0, g, 0.1, 0.1, 0.1, 0.1, 0.1, 0.3, 0.0, 0.1, ob2, wbm)[7]
 
 
 def test_guard_stop_and_fallback_through_the_kernel():
     """A diverging step under the kernel: the exact guard still stops (naming the step) or falls back."""
-    for guard in ("stop", "fallback"):
-        fast, general = pair(None, lr=10.0, guard=guard, weight_bound=0.5)
+    for guard, order in itertools.product(("stop", "fallback"), ("act-then-learn", "learn-then-act")):
+        fast, general = pair(None, lr=10.0, guard=guard, weight_bound=0.5, order=order)
         outs = []
         for ctl in (fast, general):
             try:

@@ -191,12 +191,15 @@ class NeuralController:
         symmetric one when ``p`` is symmetric; its state in ``_fq``), or None for the general code. Kept
         (``_fp``, ``_plan``) until ``net.params`` is another list."""
         self._fp, self._plan = p, None
-        if nn_fused.eligible(self):
+        lf = bool(self.learn_first)
+        if nn_fused.eligible(self, lf):
             sup = self.supervisor
             q = nn_fused.symmetric(p)
             self._fq = p if q is None else q
-            self._plan = (nn_fused.kernel_full if q is None else nn_fused.kernel_sym, sup, sup.schedule,
-                          nn_fused.gains(sup.schedule), *nn_fused.bounds(self.out_bound, self.bound), q is not None)
+            kern = (nn_fused.kernel_full_lf, nn_fused.kernel_sym_lf) if lf else (nn_fused.kernel_full,
+                                                                                nn_fused.kernel_sym)
+            self._plan = (kern[q is not None], sup, sup.schedule, nn_fused.gains(sup.schedule),
+                          *nn_fused.bounds(self.out_bound, self.bound), q is not None)
         return self._plan
 
     def _ok(self, u, p) -> bool:
@@ -221,8 +224,8 @@ class NeuralController:
 
         Where a fused kernel is exact (:meth:`fused`) it does the step, the general code (:meth:`_command`)
         otherwise and whenever the kernel's sufficient guard does not pass."""
-        if self.learn_first:  # (never fused: nn_fused.eligible)
-            return self._command(k, t, pose, ref)
+        if self.learn_first:
+            return self._command_lf(k, t, pose, ref)
         net = self.net
         p = net.params
         plan = self._plan if p is self._fp else self.fused(p)
@@ -259,6 +262,45 @@ class NeuralController:
         self._last, self._raw = None, (r0, r1, r2, u0, u1, u2, p)  # log_values() builds the row on demand
         return vxd - u0, vyd - u1, omd - u2
 
+    def _command_lf(self, k, t, pose, ref):
+        """:meth:`command` in the learn-then-act order: its ``_lf`` kernels where exact (the lines of
+        :meth:`command`, the command from the updated network's output), else the general code."""
+        net = self.net
+        p = net.params
+        plan = self._plan if p is self._fp else self.fused(p)
+        if plan is None or self.supervisor is not plan[1] or plan[1].schedule is not plan[2]:
+            return self._command(k, t, pose, ref)
+        x, y, phi = pose
+        xd, yd, phd, vxd, vyd, omd = ref
+        ex = xd - x
+        ey = yd - y
+        eph = fmod(phd - phi + pi, _TWO_PI)
+        if eph < 0.0:
+            eph += _TWO_PI
+        eph -= pi
+        if eph <= -pi:
+            eph += _TWO_PI
+        c, s = cos(phi), sin(phi)
+        exr, eyr = c * ex + s * ey, -s * ex + c * ey
+        kern = plan[0]
+        if self.world_input:
+            x0, x1 = ex, ey
+        else:
+            x0, x1 = exr, eyr
+        st, n0, n1, n2, r0, r1, r2, ok, u0, u1, u2 = kern(self._fq, net.learning_rate, plan[3], x0, x1, eph, exr,
+                                                          eyr, vxd, vyd, omd, plan[4], plan[5])
+        if not ok:
+            return self._command(k, t, pose, ref)
+        if plan[6]:
+            wa, wb, wc, cc, va, vb, vc, d0, d1, d2 = st
+            net.params = self._fp = [wa, wb, wc, wa, wb, wc, wa, wb, wc, cc, cc, cc, va, va, va, vb, vb, vb, vc, vc,
+                                     vc, d0, d1, d2]
+        else:
+            net.params = self._fp = st
+        self._fq = st
+        self._last, self._raw = None, (r0, r1, r2, n0, n1, n2, p, u0, u1, u2)  # (log_values)
+        return vxd - n0, vyd - n1, omd - n2
+
     def _command(self, k, t, pose, ref):
         """:meth:`command` by the general code, the exact guard deciding."""
         ex, ey, eph, exr, eyr = tracking_errors(pose, ref)
@@ -290,9 +332,15 @@ class NeuralController:
         """The last step's log row (:attr:`log_columns`); after a fused step built here, on first request."""
         row = self._last
         if row is None:  # a fused step: u_r, u_n, the cost before the update (network.step3), no guard, before
-            r0, r1, r2, u0, u1, u2, p = self._raw
-            s0, s1, s2 = u0 - r0, u1 - r1, u2 - r2
-            row = self._last = (r0, r1, r2, u0, u1, u2, 0.5 * (s0 * s0 + s1 * s1 + s2 * s2), 0, *p)
+            raw = self._raw
+            if len(raw) == 7:  # act-then-learn: u_n applied is the output before the update
+                r0, r1, r2, u0, u1, u2, p = raw
+                s0, s1, s2 = u0 - r0, u1 - r1, u2 - r2
+                row = self._last = (r0, r1, r2, u0, u1, u2, 0.5 * (s0 * s0 + s1 * s1 + s2 * s2), 0, *p)
+            else:  # learn-then-act: u_n applied (n), the cost from the output before the update (u)
+                r0, r1, r2, n0, n1, n2, p, u0, u1, u2 = raw
+                s0, s1, s2 = u0 - r0, u1 - r1, u2 - r2
+                row = self._last = (r0, r1, r2, n0, n1, n2, 0.5 * (s0 * s0 + s1 * s1 + s2 * s2), 0, *p)
         return row
 
 

@@ -3,7 +3,8 @@ forward pass and back-propagation step, and a cheap sufficient guard (docs/decis
 
 :class:`~mecanum.controllers.neural.NeuralController` and the fused closed loop
 (:mod:`mecanum.sim.fused`) call these for the settings where they are exact (:func:`eligible`):
-hidden = 3, ``act-then-learn``, the supervisor a plain
+hidden = 3, ``act-then-learn`` (the controller also has ``learn-then-act`` twins, :func:`kernel_sym_lf` and
+:func:`kernel_full_lf`, which the fused loop does not take), the supervisor a plain
 :class:`~mecanum.controllers.reference.ReferenceController` with :class:`ErrorGains`. Each does the
 floating-point operations of the general code (``tracking_errors``, ``ReferenceController.law``,
 ``FastNetwork.train_step``) in the same order, so its results are those bit for bit.
@@ -29,9 +30,10 @@ from __future__ import annotations
 from math import cos, exp, hypot, sin
 
 from mecanum.controllers.reference import ErrorGains, ReferenceController
-from mecanum.model.network import step3
+from mecanum.model.network import forward3, step3
 
-__all__ = ["eligible", "gains", "bounds", "symmetric", "expand", "kernel_sym", "kernel_full", "SYM_INDEX"]
+__all__ = ["eligible", "gains", "bounds", "symmetric", "expand", "kernel_sym", "kernel_full", "kernel_sym_lf",
+           "kernel_full_lf", "SYM_INDEX"]
 
 #: Where each of the 24 parameters sits among the 10 distinct values of a symmetric state.
 SYM_INDEX = (0, 1, 2, 0, 1, 2, 0, 1, 2, 3, 3, 3, 4, 4, 4, 5, 5, 5, 6, 6, 6, 7, 8, 9)
@@ -39,10 +41,12 @@ SYM_INDEX = (0, 1, 2, 0, 1, 2, 0, 1, 2, 3, 3, 3, 4, 4, 4, 5, 5, 5, 6, 6, 6, 7, 8
 _MARGIN = 1.0 - 1e-9
 
 
-def eligible(ctl) -> bool:
-    """Whether the kernels compute exactly what ``ctl.command`` (a NeuralController) does."""
+def eligible(ctl, learn_first: bool = False) -> bool:
+    """Whether the kernels of the order ``learn_first`` (:func:`kernel_sym` and :func:`kernel_full` for
+    act-then-learn, the ``_lf`` ones for learn-then-act) compute exactly what ``ctl.command`` (a
+    NeuralController) does."""
     sup = getattr(ctl, "supervisor", None)
-    return (ctl.net.hidden == 3 and not ctl.learn_first and type(sup) is ReferenceController
+    return (ctl.net.hidden == 3 and bool(ctl.learn_first) == learn_first and type(sup) is ReferenceController
             and type(sup.schedule) is ErrorGains)
 
 
@@ -114,3 +118,51 @@ def kernel_full(p, al, g, x0, x1, eph, exr, eyr, vxd, vyd, omd, ob2, wbm):
     r2 = omd - (omd + (a2 + b2 * abs(eph)) * eph)
     p, u0, u1, u2, _ = step3(p, al, x0, x1, eph, r0, r1, r2)
     return p, u0, u1, u2, r0, r1, r2, u0 * u0 + u1 * u1 + u2 * u2 <= ob2 and hypot(*p) <= wbm
+
+
+def kernel_sym_lf(q, al, g, x0, x1, eph, exr, eyr, vxd, vyd, omd, ob2, wbm):
+    """:func:`kernel_sym` in the learn-then-act order: the same step, then the updated network's output (as
+    ``FastNetwork.forward``: :func:`~mecanum.model.network.forward3`'s sums start from 0.0) is the one applied
+    and guarded. Returns ``(state', n0, n1, n2, r0, r1, r2, ok, u0, u1, u2)``: n the output applied, u the
+    output before the update (the log's cost is 1/2 |u - u_r|^2)."""
+    a0, a1, a2, b0, b1, b2 = g
+    ce, se = cos(eph), sin(eph)  # (kernel_sym, line for line)
+    r0 = vxd - (vxd * ce - vyd * se + (a0 + b0 * abs(exr)) * exr)
+    r1 = vyd - (vxd * se + vyd * ce + (a1 + b1 * abs(eyr)) * eyr)
+    r2 = omd - (omd + (a2 + b2 * abs(eph)) * eph)
+    wa, wb, wc, cc, va, vb, vc, d0, d1, d2 = q
+    z = wa * x0 + wb * x1 + wc * eph + cc
+    if z >= 0.0:
+        a = 1.0 / (1.0 + exp(-z))
+    else:
+        a = exp(z)
+        a = a / (1.0 + a)
+    p0, p1, p2 = va * a, vb * a, vc * a
+    u0, u1, u2 = p0 + p0 + p0 + d0, p1 + p1 + p1 + d1, p2 + p2 + p2 + d2
+    s0, s1, s2 = u0 - r0, u1 - r1, u2 - r2
+    kk = al * (a * (1.0 - a) * (va * s0 + vb * s1 + vc * s2))
+    g0, g1, g2 = al * s0, al * s1, al * s2
+    wa, wb, wc, cc = wa - kk * x0, wb - kk * x1, wc - kk * eph, cc - kk
+    va, vb, vc, d0, d1, d2 = va - g0 * a, vb - g1 * a, vc - g2 * a, d0 - g0, d1 - g1, d2 - g2
+    z = wa * x0 + wb * x1 + wc * eph + cc  # the updated network's forward pass (forward3)
+    if z >= 0.0:
+        a = 1.0 / (1.0 + exp(-z))
+    else:
+        a = exp(z)
+        a = a / (1.0 + a)
+    p0, p1, p2 = va * a, vb * a, vc * a
+    n0, n1, n2 = 0.0 + p0 + p0 + p0 + d0, 0.0 + p1 + p1 + p1 + d1, 0.0 + p2 + p2 + p2 + d2
+    q = (wa, wb, wc, cc, va, vb, vc, d0, d1, d2)
+    return q, n0, n1, n2, r0, r1, r2, n0 * n0 + n1 * n1 + n2 * n2 <= ob2 and hypot(*q) <= wbm, u0, u1, u2
+
+
+def kernel_full_lf(p, al, g, x0, x1, eph, exr, eyr, vxd, vyd, omd, ob2, wbm):
+    """:func:`kernel_sym_lf` for any 24 parameters ``p`` (a list; the state returned is a new list)."""
+    a0, a1, a2, b0, b1, b2 = g
+    ce, se = cos(eph), sin(eph)
+    r0 = vxd - (vxd * ce - vyd * se + (a0 + b0 * abs(exr)) * exr)
+    r1 = vyd - (vxd * se + vyd * ce + (a1 + b1 * abs(eyr)) * eyr)
+    r2 = omd - (omd + (a2 + b2 * abs(eph)) * eph)
+    p, u0, u1, u2, _ = step3(p, al, x0, x1, eph, r0, r1, r2)
+    n0, n1, n2 = forward3(p, x0, x1, eph)
+    return p, n0, n1, n2, r0, r1, r2, n0 * n0 + n1 * n1 + n2 * n2 <= ob2 and hypot(*p) <= wbm, u0, u1, u2
