@@ -12,6 +12,7 @@ from mecanum.sim.build import config_from_dict
 from mecanum.controllers import HolonomicController, MPCController, TVPIDController, create, names
 from mecanum.sim.build import build_controller
 from mecanum.paths import get
+from mecanum.paths.heading import Tangent
 from mecanum.plants.kinematic import KinematicPlant
 from mecanum.model.robot import Robot
 from mecanum.sim.loop import Simulation
@@ -260,3 +261,55 @@ def test_mpc_solver_stopping_short_falls_back_within_limits(osqp, circle):
     assert res["qp_fallback"].sum() == len(res)  # never solved: the previous plan (or u = 0) every step
     assert np.all(np.isfinite(res.data))
     assert np.all(np.abs(_cmd_wheels(res, Robot())) <= 15.0 * (1 + 1e-9))
+
+
+def test_mpc_peak_by_the_mecanum_pattern_is_the_general_one(osqp, monkeypatch):
+    """The wheel peak from J's pattern (three products instead of twelve) gives the run of the general
+    expression bit for bit: the log (qp_peak_wheel) and the commands, with the limit scaling them often."""
+    from mecanum.controllers import mpc
+
+    traj = make_trajectory(get("circle"), "paper", 0.5, 0.1)
+    robot = Robot(max_wheel_speed=12.0)
+    lateral = make_trajectory(get("figure_eight"), "paper", 0.4, 0.1, heading=Tangent(math.pi / 2))  # vy_d != 0
+    for tr in (traj, lateral):
+        a = create("mpc", config_from_dict({}))
+        ra = _run(tr, a, robot)
+        assert a._jab is not None and a._has_ax
+        with monkeypatch.context() as m:
+            m.setattr(mpc, "_mecanum_pattern", lambda jf: None)
+            b = create("mpc", config_from_dict({}))
+            rb = _run(tr, b, robot)
+            assert b._jab is None
+        assert ra.data.tobytes() == rb.data.tobytes()
+    assert mpc._mecanum_pattern(tuple(Robot(wheel_radius=0.031, wheelbase=0.3, track=0.25).jacobian().ravel().tolist())) is not None
+    jf = list(robot.jacobian().ravel().tolist())
+    jf[7] = math.nextafter(jf[7], 0.0)
+    assert mpc._mecanum_pattern(tuple(jf)) is None
+
+
+def test_mpc_tracking_errors_written_out_are_tracking_errors(osqp, circle):
+    """The command's errors (tracking_errors written out) set the initial-state rows of l and u to the values
+    tracking_errors gives, wrap edges and signed zeros included."""
+    import struct
+
+    from mecanum.controllers.reference import tracking_errors
+
+    ctl = create("mpc", config_from_dict({}))
+    ctl.reset(circle, Robot())
+    refs = circle.references()
+    rng = np.random.default_rng(3)
+    pi = math.pi
+    edges = [0.0, -0.0, pi, -pi, 3 * pi, math.nextafter(pi, 0), math.nextafter(-pi, 0), 1e-300, -7.0]
+    for i in range(120):
+        k = int(rng.integers(0, len(refs)))
+        ref = refs[k]
+        phi = edges[i] if i < len(edges) else float(ref[2] + rng.normal(0.0, 3.0))
+        pose = (ref[0] + float(rng.normal(0.0, 0.05)), ref[1] - float(rng.normal(0.0, 0.05)), phi)
+        ctl.command(k, k * circle.dt, pose, ref)
+        _, _, e2, e0, e1 = tracking_errors(pose, ref)
+        dv, dvy, dw = ctl._dv_k[k], ctl._dvy_k[k], ctl._dw_k[k]
+        b0 = e0 + dw * e1
+        if dvy != 0.0:
+            b0 -= dvy * e2
+        want = struct.pack("3d", b0, e1 - dw * e0 + dv * e2, e2)
+        assert struct.pack("3d", *ctl._lo_rows[k][:3].tolist()) == want == struct.pack("3d", *ctl._hi_rows[k][:3])

@@ -31,10 +31,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import struct
+from math import cos, fmod, pi, sin
+
 import numpy as np
 
 from mecanum.fields import check_field, spec
-from mecanum.controllers.reference import tracking_errors
+
+_TWO_PI = 2.0 * pi  # (as mecanum.model.geometry's wrap_angle_scalar)
 
 __all__ = ["MPCController", "import_osqp"]
 
@@ -187,6 +191,14 @@ def _extension_settings(ext, settings: dict):
     return st
 
 
+def _mecanum_pattern(jf: tuple) -> tuple | None:
+    """(a, b) when J's 12 entries ``jf`` (row-major) are [[a, -a, -b], [a, a, b], [a, a, -b], [a, -a, b]] bit for
+    bit (``Robot.jacobian``: [[1, -1, -l], ...] / r, and (-x) / r = -(x / r) exactly), else None."""
+    a, b = jf[0], jf[5]
+    want = (a, -a, -b, a, a, b, a, a, -b, a, -a, b)
+    return (a, b) if struct.pack("12d", *jf) == struct.pack("12d", *want) else None
+
+
 class MPCController:
     """LTV-MPC tracking controller (module docstring).
 
@@ -255,6 +267,7 @@ class MPCController:
             self.prob.setup(P.copy(), np.zeros(n), A.copy(), -np.ones(7 * H), np.ones(7 * H), **self._settings())
         self._raw = raw
         self._info = raw.info if raw is not None else None  # the solver's live info struct (keeps it alive)
+        self._sol = raw.solution if raw is not None else None  # and its solution struct (x, y: copies when read)
         # the indices as the extension's OSQPInt (int32 unless built with OSQP_USE_LONG): no conversion per call
         self._ax_idx32 = self._ax_idx.astype(np.int64 if _EXT.get("long") else np.int32)
         self._has_ax = bool(self._ax_idx.size)
@@ -273,6 +286,7 @@ class MPCController:
         self._jflat = tuple(float(v) for v in jac.ravel())  # J's 4 x 3 entries as floats for the per-step check
         if len(self._jflat) != 12:  # pragma: no cover - the QP's wheel rows are built for four wheels
             raise AssertionError(f"the MPC needs a 4 x 3 wheel Jacobian (got {jac.shape})")
+        self._jab = _mecanum_pattern(self._jflat)
         H = self.H
         v = np.concatenate([trajectory.vx, np.full(H, trajectory.vx[-1])])
         vy = np.concatenate([trajectory.vy, np.full(H, trajectory.vy[-1])])
@@ -298,52 +312,75 @@ class MPCController:
         # step k's dt V_k, dt vy_k, dt W_k as floats (docs/decisions.md#mpc-per-step); command writes the
         # initial state into rows k of l and u in place (this run's own arrays, zero there until then)
         self._dv_k, self._dvy_k, self._dw_k = self._dv.tolist(), self._dvy.tolist(), self._dw.tolist()
+        self._row = 7 * H  # the rows' memory as flat doubles (the same numbers lo[j] = v writes)
+        self._lo_mem = memoryview(self._lo_rows).cast("B").cast("d")
+        self._hi_mem = memoryview(self._hi_rows).cast("B").cast("d")
         self._x = None  # previous primal and dual solution
         self._y = None
         self.fallbacks = 0
         self._last = (0.0, 0.0, 0.0, 0.0)
+        self._step = None
 
     # --- one step -----------------------------------------------------------------------
     def command(self, k, t, pose, ref):
         """Body twist (m/s, m/s, rad/s): q_dR - u_0 of the QP at the measured pose."""
-        _, _, e2, e0, e1 = tracking_errors(pose, ref)
+        x, y, phi = pose  # tracking_errors(pose, ref), written out (tests/test_plant_copies.py)
+        xd, yd, phd, vxd, vyd, omd = ref
+        ex = xd - x
+        ey = yd - y
+        e2 = fmod(phd - phi + pi, _TWO_PI)
+        if e2 < 0.0:
+            e2 += _TWO_PI
+        e2 -= pi
+        if e2 <= -pi:
+            e2 += _TWO_PI
+        c, s = cos(phi), sin(phi)
+        e0, e1 = c * ex + s * ey, -s * ex + c * ey
         dv, dvy, dw = self._dv_k[k], self._dvy_k[k], self._dw_k[k]
-        ax = self._ax_rows[k]  # [-dt W_j, dt W_j, -dt V_j (, dt vy_j)] for j = 1..H-1
-        lo, hi = self._lo_rows[k], self._hi_rows[k]  # views: their first three entries are set here
         b0 = e0 + dw * e1  # (I + dt A_0) e_0
         if dvy != 0.0:
             b0 -= dvy * e2
         b1 = e1 - dw * e0 + dv * e2
-        lo[0] = hi[0] = b0
-        lo[1] = hi[1] = b1
-        lo[2] = hi[2] = e2
+        i = k * self._row  # entries 0..2 of rows k of l and u, through the rows' memory (as lo[0] = b0)
+        lm, hm = self._lo_mem, self._hi_mem
+        lm[i] = hm[i] = b0
+        lm[i + 1] = hm[i + 1] = b1
+        lm[i + 2] = hm[i + 2] = e2
+        lo, hi = self._lo_rows[k], self._hi_rows[k]
         raw = self._raw  # None: through the wrapper, self.prob
         prob = raw if raw is not None else self.prob
         if raw is not None:
             raw.update_data_vec(None, lo, hi)
-            if self._has_ax:
-                raw.update_data_mat(None, None, ax, self._ax_idx32)
+            if self._has_ax:  # [-dt W_j, dt W_j, -dt V_j (, dt vy_j)] for j = 1..H-1
+                raw.update_data_mat(None, None, self._ax_rows[k], self._ax_idx32)
         elif self._has_ax:
-            prob.update(Ax=ax, Ax_idx=self._ax_idx, l=lo, u=hi)
+            prob.update(Ax=self._ax_rows[k], Ax_idx=self._ax_idx, l=lo, u=hi)
         else:
             prob.update(l=lo, u=hi)
-        if self._x is not None:  # the previous plan shifted by one stage
-            xs, ys = self._x[self._shift_x], self._y[self._shift_y]
+        xp = self._x
+        if xp is not None:  # the previous plan shifted by one stage
+            xs, ys = xp[self._shift_x], self._y[self._shift_y]
             if self.warm:
                 prob.warm_start(xs, ys)
         if raw is not None:
             raw.solve()
             info = self._info  # the solver's own info struct (read live), not a copy
+            status = info.status_val  # (an int)
         else:
             res = self.prob.solve(raise_error=False)
             info = res.info
-        status = int(info.status_val)
+            status = int(info.status_val)
         fallback = 0
         if status in self._ok:  # the extension's solution.x and .y are fresh copies of OSQP's arrays
-            sol = raw.solution if raw is not None else res
-            self._x, self._y = (sol.x, sol.y) if raw is not None else (np.array(sol.x), np.array(sol.y))
-            u0, u1, u2 = self._x[self._u_slice].tolist()
-        elif self._x is not None:  # the previous plan's next input; the plan moves on a stage
+            if raw is not None:
+                sol = self._sol
+                self._x = xp = sol.x
+                self._y = sol.y
+            else:
+                self._x = xp = np.array(res.x)
+                self._y = np.array(res.y)
+            u0, u1, u2 = xp[self._u_slice].tolist()
+        elif xp is not None:  # the previous plan's next input; the plan moves on a stage
             u0, u1, u2 = xs[self._u_slice].tolist()
             self._x, self._y = xs, ys
             fallback = 1
@@ -351,19 +388,31 @@ class MPCController:
             u0 = u1 = u2 = 0.0
             fallback = 1
         self.fallbacks += fallback
-        vx, vy, om = ref[3] - u0, ref[4] - u1, ref[5] - u2
-        j00, j01, j02, j10, j11, j12, j20, j21, j22, j30, j31, j32 = self._jflat
+        vx, vy, om = vxd - u0, vyd - u1, omd - u2
         # max keeps its first argument unless a later one is greater: the largest |wheel| or 0.0 (NaN skipped)
-        peak = max(0.0, abs(j00 * vx + j01 * vy + j02 * om), abs(j10 * vx + j11 * vy + j12 * om),
-                   abs(j20 * vx + j21 * vy + j22 * om), abs(j30 * vx + j31 * vy + j32 * om))
+        ab = self._jab
+        if ab is not None:  # J = [[a, -a, -b], [a, a, b], [a, a, -b], [a, -a, b]]: J's products, each once
+            p, q, r = ab[0] * vx, ab[0] * vy, ab[1] * om  # (-a) v = -(a v), x + (-y) = x - y: the same doubles
+            m, n = p - q, p + q
+            peak = max(0.0, abs(m - r), abs(n + r), abs(n - r), abs(m + r))
+        else:
+            j00, j01, j02, j10, j11, j12, j20, j21, j22, j30, j31, j32 = self._jflat
+            peak = max(0.0, abs(j00 * vx + j01 * vy + j02 * om), abs(j10 * vx + j11 * vy + j12 * om),
+                       abs(j20 * vx + j21 * vy + j22 * om), abs(j30 * vx + j31 * vy + j32 * om))
         if peak > self.limit:
             s = self.limit / peak
             vx, vy, om = vx * s, vy * s, om * s
-        self._last = (float(status), float(info.iter), float(fallback), peak)
+        self._last, self._step = None, (status, info, fallback, peak)  # log_values() makes the row
         return vx, vy, om
 
     def log_values(self) -> tuple:
-        return self._last
+        """(qp_status, qp_iter, qp_fallback, qp_peak_wheel) of the last command; made on first request (the
+        iteration count read from the solve's info, which only the next command's solve changes)."""
+        row = self._last
+        if row is None:
+            status, info, fallback, peak = self._step
+            row = self._last = (float(status), float(info.iter), float(fallback), peak)
+        return row
 
 
 def from_config(cfg):
