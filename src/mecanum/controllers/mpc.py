@@ -324,7 +324,7 @@ class MPCController:
     # --- one step -----------------------------------------------------------------------
     def command(self, k, t, pose, ref):
         """Body twist (m/s, m/s, rad/s): q_dR - u_0 of the QP at the measured pose."""
-        x, y, phi = pose  # tracking_errors(pose, ref), written out (tests/test_plant_copies.py)
+        x, y, phi = pose  # tracking_errors(pose, ref), written out (tested in tests/test_baselines.py)
         xd, yd, phd, vxd, vyd, omd = ref
         ex = xd - x
         ey = yd - y
@@ -364,21 +364,16 @@ class MPCController:
                 prob.warm_start(xs, ys)
         if raw is not None:
             raw.solve()
-            info = self._info  # the solver's own info struct (read live), not a copy
+            info, sol = self._info, self._sol  # the solver's own info and solution structs (read live)
             status = info.status_val  # (an int)
         else:
-            res = self.prob.solve(raise_error=False)
-            info = res.info
+            sol = self.prob.solve(raise_error=False)
+            info = sol.info
             status = int(info.status_val)
         fallback = 0
         if status in self._ok:  # the extension's solution.x and .y are fresh copies of OSQP's arrays
-            if raw is not None:
-                sol = self._sol
-                self._x = xp = sol.x
-                self._y = sol.y
-            else:
-                self._x = xp = np.array(res.x)
-                self._y = np.array(res.y)
+            xp, self._y = (sol.x, sol.y) if raw is not None else (np.array(sol.x), np.array(sol.y))
+            self._x = xp
             u0, u1, u2 = xp[self._u_slice].tolist()
         elif xp is not None:  # the previous plan's next input; the plan moves on a stage
             u0, u1, u2 = xs[self._u_slice].tolist()

@@ -32,9 +32,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from math import cos, fmod, pi, sin
+
 from mecanum.fields import check_field, spec
-from mecanum.model.geometry import wrap_angle_scalar
-from mecanum.controllers.reference import tracking_errors
+
+_TWO_PI = 2.0 * pi  # (as mecanum.model.geometry's wrap_angle_scalar)
 
 __all__ = ["TVPIDController"]
 
@@ -115,6 +117,7 @@ class TVPIDController:
         self.izone = tuple(float(v) for v in i_zone)
         self.dt = 0.1
         self.robot = None
+        self._sat = None
         self._beta = self.tau / (self.tau + self.dt)
         self._reset_state()
 
@@ -129,10 +132,13 @@ class TVPIDController:
         if trajectory is not None:
             self.dt = float(trajectory.dt)
         self.robot = robot
+        self._sat = None if robot is None or robot.max_wheel_speed is None else (
+            robot.lever, 1.0 / robot.wheel_radius, robot.max_wheel_speed)  # what _saturates reads of it
         self._beta = self.tau / (self.tau + self.dt)  # filter pole of the discretised first-order lag
         self._reset_state()
 
     def _saturates(self, vx, vy, om) -> bool:
+        """Whether the twist asks a wheel for more than the robot's limit (:meth:`command` does this inline)."""
         r = self.robot
         if r is None or r.max_wheel_speed is None:
             return False
@@ -142,8 +148,18 @@ class TVPIDController:
 
     def command(self, k, t, pose, ref):
         """Body twist (m/s, m/s, rad/s) for the measured pose (m, m, rad) and reference sample."""
-        _, _, e2, e0, e1 = tracking_errors(pose, ref)
-        vd, vyd, omd = ref[3], ref[4], ref[5]
+        x, y, phi = pose  # tracking_errors(pose, ref), written out (tests/test_controller_copies.py)
+        xd, yd, phd, vd, vyd, omd = ref
+        ex = xd - x
+        ey = yd - y
+        e2 = fmod(phd - phi + pi, _TWO_PI)
+        if e2 < 0.0:
+            e2 += _TWO_PI
+        e2 -= pi
+        if e2 <= -pi:
+            e2 += _TWO_PI
+        c, s = cos(phi), sin(phi)
+        e0, e1 = c * ex + s * ey, -s * ex + c * ey
         dt, b = self.dt, self._beta
         r0, r1, r2 = self.rate
         p = self.prev
@@ -151,7 +167,13 @@ class TVPIDController:
             c = (1.0 - b) / dt
             r0 = b * r0 + c * (e0 - p[0])
             r1 = b * r1 + c * (e1 - p[1])
-            r2 = b * r2 + c * wrap_angle_scalar(e2 - p[2])
+            w = fmod(e2 - p[2] + pi, _TWO_PI)  # wrap_angle_scalar(e2 - p[2]), written out
+            if w < 0.0:
+                w += _TWO_PI
+            w -= pi
+            if w <= -pi:
+                w += _TWO_PI
+            r2 = b * r2 + c * w
         kp, ks, km = self.kp, self.kp_slope, self.kp_max
         k0 = min(kp[0] + ks[0] * abs(e0), km)
         k1 = min(kp[1] + ks[1] * abs(e1), km)
@@ -169,7 +191,10 @@ class TVPIDController:
         pw = omd + k2 * e2 + kd[2] * r2
         vx, vy, om = px + ki[0] * i0, py + ki[1] * i1, pw + ki[2] * i2
         aw = 0
-        if self._saturates(vx, vy, om):  # conditional integration: no integral grows while saturated
+        sat = self._sat  # _saturates(vx, vy, om), written out on the constants it reads (lever, 1/r, limit)
+        if sat is not None and max(abs(vx - vy - (lo := sat[0] * om)), abs(vx + vy + lo), abs(vx + vy - lo),
+                                   abs(vx - vy + lo)) * sat[1] > sat[2]:
+            # conditional integration: no integral grows while saturated
             if abs(i0) > abs(o0):
                 i0, aw = o0, 1
             if abs(i1) > abs(o1):
