@@ -313,3 +313,22 @@ def test_mpc_tracking_errors_written_out_are_tracking_errors(osqp, circle):
             b0 -= dvy * e2
         want = struct.pack("3d", b0, e1 - dw * e0 + dv * e2, e2)
         assert struct.pack("3d", *ctl._lo_rows[k][:3].tolist()) == want == struct.pack("3d", *ctl._hi_rows[k][:3])
+
+
+def test_mpc_reference_rows_kept_across_runs(osqp, circle):
+    """A second run of the same trajectory, robot and limit takes the rows kept from the first (its own copies
+    of l and u): the same run bit for bit as from fresh rows; a trajectory with other speeds gets its own."""
+    from mecanum.controllers import mpc
+
+    mpc._ROWS.clear()
+    first = _run(circle, create("mpc", config_from_dict({})))
+    assert len(mpc._ROWS) == 1
+    ctl = create("mpc", config_from_dict({}))
+    again = _run(circle, ctl)
+    assert len(mpc._ROWS) == 1 and not np.shares_memory(ctl._lo_rows, next(iter(mpc._ROWS.values()))[1])
+    assert first.data.tobytes() == again.data.tobytes()
+    faster = make_trajectory(get("circle"), "paper", 0.35, 0.1)
+    _run(faster, create("mpc", config_from_dict({})))
+    assert len(mpc._ROWS) == 2
+    mpc._ROWS.clear()
+    assert _run(circle, create("mpc", config_from_dict({}))).data.tobytes() == first.data.tobytes()

@@ -191,6 +191,40 @@ def _extension_settings(ext, settings: dict):
     return st
 
 
+#: :func:`_reference_rows` by (H, dt, limit, J, N + 1, the trajectory's vx, vy, omega bytes), for trajectories of
+#: up to 20,000 / H steps; read only (each run copies l and u, which its commands write).
+_ROWS: dict = {}
+
+
+def _reference_rows(H: int, vx, vy, om, n: int, jac, dt: float, limit: float, lateral: bool) -> tuple:
+    """What the QP's data take from the reference at each of the ``n`` steps k, one row per step: (A's
+    time-varying entries [-dt W_j, dt W_j, -dt V_j (, dt vy_j)] for j = 1..H-1; l and u, zero in the equality
+    rows and J q_dR -/+ limit in the wheel rows; dt V_k, dt vy_k, dt W_k as lists of floats,
+    docs/decisions.md#mpc-per-step). Samples past the trajectory's end hold its last. Read-only arrays."""
+    v = np.concatenate([vx, np.full(H, vx[-1])])
+    vy = np.concatenate([vy, np.full(H, vy[-1])])
+    w = np.concatenate([om, np.full(H, om[-1])])
+    dv, dvy, dw = dt * v, dt * vy, dt * w
+    win = np.arange(n)[:, None] + np.arange(H)[None, :]  # sample k + j
+    m = 4 if lateral else 3  # the time-varying entries per stage, in the order of the A indices
+    ax = np.empty((n, m * (H - 1)))
+    ax[:, 0::m] = -dw[win[:, 1:]]
+    ax[:, 1::m] = dw[win[:, 1:]]
+    ax[:, 2::m] = -dv[win[:, 1:]]
+    if lateral:
+        ax[:, 3::m] = dvy[win[:, 1:]]
+    jq = v[:, None] * jac[:, 0] + w[:, None] * jac[:, 2]  # J q_dR at every sample, (N+1+H, 4)
+    if lateral:
+        jq = jq + vy[:, None] * jac[:, 1]
+    jq = jq[win].reshape(n, 4 * H)  # the wheel rows' J q_dR, stage by stage
+    lo, hi = np.zeros((n, 7 * H)), np.zeros((n, 7 * H))  # the equality rows 0
+    lo[:, 3 * H:] = jq - limit
+    hi[:, 3 * H:] = jq + limit
+    for a in (ax, lo, hi):
+        a.setflags(write=False)
+    return ax, lo, hi, dv.tolist(), dvy.tolist(), dw.tolist()
+
+
 def _mecanum_pattern(jf: tuple) -> tuple | None:
     """(a, b) when J's 12 entries ``jf`` (row-major) are [[a, -a, -b], [a, a, b], [a, a, -b], [a, -a, b]] bit for
     bit (``Robot.jacobian``: [[1, -1, -l], ...] / r, and (-x) / r = -(x / r) exactly), else None."""
@@ -288,30 +322,19 @@ class MPCController:
             raise AssertionError(f"the MPC needs a 4 x 3 wheel Jacobian (got {jac.shape})")
         self._jab = _mecanum_pattern(self._jflat)
         H = self.H
-        v = np.concatenate([trajectory.vx, np.full(H, trajectory.vx[-1])])
-        vy = np.concatenate([trajectory.vy, np.full(H, trajectory.vy[-1])])
-        w = np.concatenate([trajectory.omega, np.full(H, trajectory.omega[-1])])
-        self._dv, self._dvy, self._dw = dt * v, dt * vy, dt * w
-        n = len(trajectory.v)  # one row per step k of everything the QP's data take from the reference
-        win = np.arange(n)[:, None] + np.arange(H)[None, :]  # sample k + j
-        m = 4 if lateral else 3  # the time-varying entries per stage, in the order of self._ax_idx
-        ax = np.empty((n, m * (H - 1)))
-        ax[:, 0::m] = -self._dw[win[:, 1:]]
-        ax[:, 1::m] = self._dw[win[:, 1:]]
-        ax[:, 2::m] = -self._dv[win[:, 1:]]
-        if lateral:
-            ax[:, 3::m] = self._dvy[win[:, 1:]]
-        self._ax_rows = ax
-        jq = v[:, None] * jac[:, 0] + w[:, None] * jac[:, 2]  # J q_dR at every sample, (N+1+H, 4)
-        if lateral:
-            jq = jq + vy[:, None] * jac[:, 1]
-        jq = jq[win].reshape(n, 4 * H)  # the wheel rows' J q_dR, stage by stage
-        self._lo_rows, self._hi_rows = np.zeros((n, 7 * H)), np.zeros((n, 7 * H))  # the equality rows 0
-        self._lo_rows[:, 3 * H:] = jq - limit
-        self._hi_rows[:, 3 * H:] = jq + limit
-        # step k's dt V_k, dt vy_k, dt W_k as floats (docs/decisions.md#mpc-per-step); command writes the
-        # initial state into rows k of l and u in place (this run's own arrays, zero there until then)
-        self._dv_k, self._dvy_k, self._dw_k = self._dv.tolist(), self._dvy.tolist(), self._dw.tolist()
+        vx, vy, om = (np.asarray(a) for a in (trajectory.vx, trajectory.vy, trajectory.omega))
+        key = (H, dt, limit, jac.tobytes(), len(trajectory.v), vx.dtype.str, vx.tobytes(), vy.dtype.str,
+               vy.tobytes(), om.dtype.str, om.tobytes())
+        rows = _ROWS.get(key)  # the same rows for every run of this trajectory, robot, dt and limit
+        if rows is None:
+            rows = _reference_rows(H, vx, vy, om, len(trajectory.v), jac, dt, limit, lateral)
+            if len(trajectory.v) * H <= 20_000:  # kept for the next runs (the bench's scenarios); up to ~2.5 MB each
+                if len(_ROWS) >= 8:
+                    _ROWS.clear()
+                _ROWS[key] = rows
+        self._ax_rows, lo, hi, self._dv_k, self._dvy_k, self._dw_k = rows
+        # command writes the initial state into rows k of l and u in place: this run's own copies
+        self._lo_rows, self._hi_rows = lo.copy(), hi.copy()
         self._row = 7 * H  # the rows' memory as flat doubles (the same numbers lo[j] = v writes)
         self._lo_mem = memoryview(self._lo_rows).cast("B").cast("d")
         self._hi_mem = memoryview(self._hi_rows).cast("B").cast("d")
