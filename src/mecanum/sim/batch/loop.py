@@ -177,7 +177,7 @@ class BatchSimulation:
     # ------------------------------------------------------------------------------------
     #: Rollouts advanced together at most: a larger batch runs in blocks of this many, one after
     #: the other, so the per-step arrays stay in the cache (docs/decisions.md#batch-blocks).
-    block = 4096
+    block = 10_000
 
     #: The per-rollout attributes (rows of length B) a block takes its slice of.
     _PER_ROLLOUT = ("a", "b", "c_v", "c_w", "params", "learning_rate", "weight_bound", "output_bound",
