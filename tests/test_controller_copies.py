@@ -176,3 +176,63 @@ def test_reference_command_is_its_calls():
         for ctl in (fast, slow):
             with pytest.raises(ValueError):
                 ctl.command(0, 0.0, (0.0, 0.0, math.inf), (0.0, 0.0, 0.0, 0.3, 0.0, 0.1))
+
+
+# --- a subclass' own methods are called, as before the copies (review of round five) ---------------------
+
+def test_reference_subclass_law_is_called():
+    from mecanum.controllers.reference import ReferenceController
+
+    class MyRef(ReferenceController):
+        def law(self, t, exr, eyr, eph, ref):
+            return (42.0, 0.0, 0.0)
+
+    assert MyRef().command(0, 0.0, (0.0, 0.0, 0.0), (0.1, 0.0, 0.0, 0.2, 0.0, 0.0)) == (42.0, 0.0, 0.0)
+    # the class's own law keeps the written-out copy, with the same numbers as law itself
+    ref = ReferenceController()
+    pose, r = (0.01, -0.02, 0.03), (0.1, 0.05, 0.2, 0.3, 0.0, 0.1)
+    _, _, eph, exr, eyr = tracking_errors(pose, r)
+    assert _bits(ref.command(0, 0.0, pose, r)) == _bits(ref.law(0.0, exr, eyr, eph, r))
+
+
+@pytest.mark.parametrize("limit", [None, 100.0])
+def test_pid_subclass_saturates_is_called(limit):
+    calls = []
+
+    class Always(TVPIDController):
+        def _saturates(self, vx, vy, om):
+            calls.append((vx, vy, om))
+            return True
+
+    class Trace:
+        dt = 0.05
+
+    ctl, twin = Always(), Always()
+    for c in (ctl, twin):
+        c.reset(Trace(), Robot(max_wheel_speed=limit))
+    for k in range(4):
+        pose, ref = (0.01 * k, -0.3, 0.2), (0.4, 0.05, 0.0, 0.2, 0.0, 0.0)
+        got = ctl.command(k, 0.05 * k, pose, ref)
+        want = _pid_as_written(twin, k, 0.05 * k, pose, ref)
+        assert _bits(got) + _bits(ctl.log_values()) == _bits(want) + _bits(twin.log_values())
+    assert len(calls) == 8  # called at every step by both, with or without a wheel limit
+
+
+def test_network_order_changed_between_steps():
+    """learn_first toggled between commands (no reset): the same numbers as the general code, no stale kernel."""
+    from mecanum.controllers import nn_fused
+    from mecanum.controllers.neural import NeuralController
+
+    def commands(fused: bool):
+        ctl = NeuralController()
+        if not fused:
+            ctl.fused = lambda p: None  # the general code at every step
+        out = []
+        for k, lf in enumerate([False, True, True, False, True, False, False]):
+            ctl.learn_first = lf
+            out.append(ctl.command(k, 0.05 * k, (0.01 * k, -0.02, 0.03), (0.1, 0.05, 0.2, 0.3, 0.1, 0.2)))
+            out.append(ctl.log_values())
+        return [v for row in out for v in row]
+
+    assert nn_fused is not None
+    assert _bits(commands(True)) == _bits(commands(False))

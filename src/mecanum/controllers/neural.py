@@ -187,7 +187,7 @@ class NeuralController:
 
     def fused(self, p):
         """How :meth:`command` steps from the parameter list ``p``: (kernel, supervisor, schedule, gains,
-        bounds, symmetric) with the :mod:`~mecanum.controllers.nn_fused` kernel that is exact for these settings (the
+        bounds, symmetric, learn-then-act order) with the :mod:`~mecanum.controllers.nn_fused` kernel that is exact for these settings (the
         symmetric one when ``p`` is symmetric; its state in ``_fq``), or None for the general code. Kept
         (``_fp``, ``_plan``) until ``net.params`` is another list."""
         self._fp, self._plan = p, None
@@ -199,7 +199,7 @@ class NeuralController:
             kern = (nn_fused.kernel_full_lf, nn_fused.kernel_sym_lf) if lf else (nn_fused.kernel_full,
                                                                                 nn_fused.kernel_sym)
             self._plan = (kern[q is not None], sup, sup.schedule, nn_fused.gains(sup.schedule),
-                          *nn_fused.bounds(self.out_bound, self.bound), q is not None)
+                          *nn_fused.bounds(self.out_bound, self.bound), q is not None, lf)
         return self._plan
 
     def _ok(self, u, p) -> bool:
@@ -229,7 +229,8 @@ class NeuralController:
         net = self.net
         p = net.params
         plan = self._plan if p is self._fp else self.fused(p)
-        if plan is None or self.supervisor is not plan[1] or plan[1].schedule is not plan[2]:
+        # (a plan of the other order: learn_first changed since it was made; the general step, then a new plan)
+        if plan is None or plan[7] or self.supervisor is not plan[1] or plan[1].schedule is not plan[2]:
             return self._command(k, t, pose, ref)
         x, y, phi = pose
         xd, yd, phd, vxd, vyd, omd = ref
@@ -268,7 +269,7 @@ class NeuralController:
         net = self.net
         p = net.params
         plan = self._plan if p is self._fp else self.fused(p)
-        if plan is None or self.supervisor is not plan[1] or plan[1].schedule is not plan[2]:
+        if plan is None or not plan[7] or self.supervisor is not plan[1] or plan[1].schedule is not plan[2]:
             return self._command(k, t, pose, ref)
         x, y, phi = pose
         xd, yd, phd, vxd, vyd, omd = ref

@@ -72,6 +72,9 @@ def _seq(v):
     return list(v) if isinstance(v, (list, tuple)) or hasattr(v, "tolist") else v
 
 
+_CALL = ("call _saturates",)  # TVPIDController._sat when a subclass has its own _saturates
+
+
 class TVPIDController:
     """PID with error-scheduled proportional gains on the robot-frame error (module docstring).
 
@@ -117,7 +120,7 @@ class TVPIDController:
         self.izone = tuple(float(v) for v in i_zone)
         self.dt = 0.1
         self.robot = None
-        self._sat = None
+        self._sat = _CALL if type(self)._saturates is not TVPIDController._saturates else None
         self._beta = self.tau / (self.tau + self.dt)
         self._reset_state()
 
@@ -134,6 +137,8 @@ class TVPIDController:
         self.robot = robot
         self._sat = None if robot is None or robot.max_wheel_speed is None else (
             robot.lever, 1.0 / robot.wheel_radius, robot.max_wheel_speed)  # what _saturates reads of it
+        if type(self)._saturates is not TVPIDController._saturates:  # a subclass' own test: command calls it
+            self._sat = _CALL
         self._beta = self.tau / (self.tau + self.dt)  # filter pole of the discretised first-order lag
         self._reset_state()
 
@@ -192,8 +197,9 @@ class TVPIDController:
         vx, vy, om = px + ki[0] * i0, py + ki[1] * i1, pw + ki[2] * i2
         aw = 0
         sat = self._sat  # _saturates(vx, vy, om), written out on the constants it reads (lever, 1/r, limit)
-        if sat is not None and max(abs(vx - vy - (lo := sat[0] * om)), abs(vx + vy + lo), abs(vx + vy - lo),
-                                   abs(vx - vy + lo)) * sat[1] > sat[2]:
+        if sat is not None and (self._saturates(vx, vy, om) if sat is _CALL else max(
+                abs(vx - vy - (lo := sat[0] * om)), abs(vx + vy + lo), abs(vx + vy - lo), abs(vx - vy + lo))
+                * sat[1] > sat[2]):
             # conditional integration: no integral grows while saturated
             if abs(i0) > abs(o0):
                 i0, aw = o0, 1

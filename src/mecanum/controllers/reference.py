@@ -189,6 +189,7 @@ class ReferenceController:
     def __init__(self, schedule=None):
         self.schedule = schedule if schedule is not None else ErrorGains()
         self._last = (0.0, 0.0, 0.0)
+        self._own_law = type(self).law is ReferenceController.law  # (a subclass' own law: command calls it)
 
     def reset(self, trajectory=None, robot=None) -> None:
         self._last = (0.0, 0.0, 0.0)
@@ -209,7 +210,7 @@ class ReferenceController:
     def command(self, k, t, pose, ref):
         """Body twist (m/s, m/s, rad/s) for the measured pose and reference sample."""
         sch = self.schedule
-        if type(sch) is not ErrorGains:
+        if type(sch) is not ErrorGains or not self._own_law:
             _, _, eph, exr, eyr = tracking_errors(pose, ref)
             vx, vy, om = self.law(t, exr, eyr, eph, ref)
             self._last = (ref[3] - vx, ref[4] - vy, ref[5] - om)

@@ -145,7 +145,7 @@ class FusedLoop:
         if sim._good is None:
             return None
         plan = ctl._plan if ctl._fp is ctl.net.params else ctl.fused(ctl.net.params)
-        if plan is None:
+        if plan is None or plan[7]:  # (the learn-then-act order is not this loop's)
             return None
         sym = plan[0] is nn_fused.kernel_sym
         if self.sym is not None and sym != self.sym:  # one state width per run in the log
