@@ -288,7 +288,7 @@ def test_mpc_peak_by_the_mecanum_pattern_is_the_general_one(osqp, monkeypatch):
 
 
 def test_mpc_tracking_errors_written_out_are_tracking_errors(osqp, circle):
-    """The command's errors (tracking_errors written out) set the initial-state rows of l and u to the values
+    """The command's errors (tracking_errors) set the initial-state rows of l and u to the values
     tracking_errors gives, wrap edges and signed zeros included."""
     import struct
 

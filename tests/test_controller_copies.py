@@ -1,10 +1,10 @@
-"""The controllers' written-out copies against the code they copy, bit for bit (docs/decisions.md#baseline-commands).
+"""The baseline commands against their statement with the calls they make, bit for bit (docs/decisions.md#baseline-commands).
 
-``TVPIDController.command`` and ``HolonomicController.command`` do ``tracking_errors``' and
-``wrap_angle_scalar``'s operations inline, and the PID ``_saturates``' on constants taken at reset:
-:func:`_pid_as_written` and :func:`_holonomic_as_written` are their commands as they were written with
-those calls. ``ReferenceController.command`` writes out ``tracking_errors`` and its ``law`` with
-``ErrorGains``; it is compared with the calls themselves. (The MPC's copy: tests/test_baselines.py.)
+:func:`_pid_as_written` and :func:`_holonomic_as_written` restate ``TVPIDController.command`` and
+``HolonomicController.command`` with ``tracking_errors``, ``wrap_angle_scalar`` and ``_saturates`` as calls;
+``ReferenceController.command`` is compared with ``tracking_errors`` and its ``law``. (Round five wrote those
+calls out inside the commands and took the copies back out: about 0.5 % of the bench's CPU. These tests hold
+whichever way a command is written; the MPC's errors: tests/test_baselines.py.)
 """
 
 from __future__ import annotations

@@ -21,11 +21,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from math import cos, fmod, pi, sin
+import math
 
 from mecanum.fields import check_field, spec
-
-_TWO_PI = 2.0 * pi  # (as mecanum.model.geometry's wrap_angle_scalar)
+from mecanum.model.geometry import wrap_angle_scalar
 
 __all__ = ["HolonomicController"]
 
@@ -93,13 +92,7 @@ class HolonomicController:
         """Body twist (m/s, m/s, rad/s) for the measured pose (m, m, rad) and reference sample."""
         x, y, phi = pose
         xd, yd, phd, vd, vyd, omd = ref
-        ex, ey = xd - x, yd - y
-        eth = fmod(phd - phi + pi, _TWO_PI)  # wrap_angle_scalar(phd - phi), written out (as tracking_errors)
-        if eth < 0.0:
-            eth += _TWO_PI
-        eth -= pi
-        if eth <= -pi:
-            eth += _TWO_PI
+        ex, ey, eth = xd - x, yd - y, wrap_angle_scalar(phd - phi)
         dt, lim = self.dt, self.ilim
         i0, i1, i2 = self.integral
         i0 = max(-lim, min(lim, i0 + ex * dt))
@@ -109,23 +102,17 @@ class HolonomicController:
         if p is None:
             d0 = d1 = d2 = 0.0
         else:
-            w = fmod(eth - p[2] + pi, _TWO_PI)  # wrap_angle_scalar(eth - p[2]), written out
-            if w < 0.0:
-                w += _TWO_PI
-            w -= pi
-            if w <= -pi:
-                w += _TWO_PI
-            d0, d1, d2 = (ex - p[0]) / dt, (ey - p[1]) / dt, w / dt
+            d0, d1, d2 = (ex - p[0]) / dt, (ey - p[1]) / dt, wrap_angle_scalar(eth - p[2]) / dt
         kp, ki, kd = self.gxy
         ff, ffy = self.ff * vd, self.ff * vyd
-        cd, sd = cos(phd), sin(phd)
+        cd, sd = math.cos(phd), math.sin(phd)
         vxw = ff * cd - ffy * sd + kp * ex + ki * i0 + kd * d0
         vyw = ff * sd + ffy * cd + kp * ey + ki * i1 + kd * d1
         hp, hi, hd = self.gth
         om = self.ff * omd + hp * eth + hi * i2 + hd * d2
         self.integral, self.prev = (i0, i1, i2), (ex, ey, eth)
         self._last = (vxw, vyw)
-        c, s = cos(phi), sin(phi)
+        c, s = math.cos(phi), math.sin(phi)
         return c * vxw + s * vyw, -s * vxw + c * vyw, om
 
     def log_values(self) -> tuple:

@@ -29,16 +29,13 @@ tolerance never shows up as an over-limit wheel.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import struct
-from math import cos, fmod, pi, sin
+from dataclasses import dataclass
 
 import numpy as np
 
+from mecanum.controllers.reference import tracking_errors
 from mecanum.fields import check_field, spec
-
-_TWO_PI = 2.0 * pi  # (as mecanum.model.geometry's wrap_angle_scalar)
 
 __all__ = ["MPCController", "import_osqp"]
 
@@ -347,18 +344,8 @@ class MPCController:
     # --- one step -----------------------------------------------------------------------
     def command(self, k, t, pose, ref):
         """Body twist (m/s, m/s, rad/s): q_dR - u_0 of the QP at the measured pose."""
-        x, y, phi = pose  # tracking_errors(pose, ref), written out (tested in tests/test_baselines.py)
-        xd, yd, phd, vxd, vyd, omd = ref
-        ex = xd - x
-        ey = yd - y
-        e2 = fmod(phd - phi + pi, _TWO_PI)
-        if e2 < 0.0:
-            e2 += _TWO_PI
-        e2 -= pi
-        if e2 <= -pi:
-            e2 += _TWO_PI
-        c, s = cos(phi), sin(phi)
-        e0, e1 = c * ex + s * ey, -s * ex + c * ey
+        _, _, e2, e0, e1 = tracking_errors(pose, ref)
+        vxd, vyd, omd = ref[3], ref[4], ref[5]
         dv, dvy, dw = self._dv_k[k], self._dvy_k[k], self._dw_k[k]
         b0 = e0 + dw * e1  # (I + dt A_0) e_0
         if dvy != 0.0:

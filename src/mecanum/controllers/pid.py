@@ -32,11 +32,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from math import cos, fmod, pi, sin
-
 from mecanum.fields import check_field, spec
-
-_TWO_PI = 2.0 * pi  # (as mecanum.model.geometry's wrap_angle_scalar)
+from mecanum.model.geometry import wrap_angle_scalar
+from mecanum.controllers.reference import tracking_errors
 
 __all__ = ["TVPIDController"]
 
@@ -70,9 +68,6 @@ class PidConfig:
 def _seq(v):
     """A tuple or numpy array as a list, for :func:`mecanum.fields.check_field`; anything else as given."""
     return list(v) if isinstance(v, (list, tuple)) or hasattr(v, "tolist") else v
-
-
-_CALL = ("call _saturates",)  # TVPIDController._sat when a subclass has its own _saturates
 
 
 class TVPIDController:
@@ -120,7 +115,6 @@ class TVPIDController:
         self.izone = tuple(float(v) for v in i_zone)
         self.dt = 0.1
         self.robot = None
-        self._sat = _CALL if type(self)._saturates is not TVPIDController._saturates else None
         self._beta = self.tau / (self.tau + self.dt)
         self._reset_state()
 
@@ -135,15 +129,10 @@ class TVPIDController:
         if trajectory is not None:
             self.dt = float(trajectory.dt)
         self.robot = robot
-        self._sat = None if robot is None or robot.max_wheel_speed is None else (
-            robot.lever, 1.0 / robot.wheel_radius, robot.max_wheel_speed)  # what _saturates reads of it
-        if type(self)._saturates is not TVPIDController._saturates:  # a subclass' own test: command calls it
-            self._sat = _CALL
         self._beta = self.tau / (self.tau + self.dt)  # filter pole of the discretised first-order lag
         self._reset_state()
 
     def _saturates(self, vx, vy, om) -> bool:
-        """Whether the twist asks a wheel for more than the robot's limit (:meth:`command` does this inline)."""
         r = self.robot
         if r is None or r.max_wheel_speed is None:
             return False
@@ -153,18 +142,8 @@ class TVPIDController:
 
     def command(self, k, t, pose, ref):
         """Body twist (m/s, m/s, rad/s) for the measured pose (m, m, rad) and reference sample."""
-        x, y, phi = pose  # tracking_errors(pose, ref), written out (tests/test_controller_copies.py)
-        xd, yd, phd, vd, vyd, omd = ref
-        ex = xd - x
-        ey = yd - y
-        e2 = fmod(phd - phi + pi, _TWO_PI)
-        if e2 < 0.0:
-            e2 += _TWO_PI
-        e2 -= pi
-        if e2 <= -pi:
-            e2 += _TWO_PI
-        c, s = cos(phi), sin(phi)
-        e0, e1 = c * ex + s * ey, -s * ex + c * ey
+        _, _, e2, e0, e1 = tracking_errors(pose, ref)
+        vd, vyd, omd = ref[3], ref[4], ref[5]
         dt, b = self.dt, self._beta
         r0, r1, r2 = self.rate
         p = self.prev
@@ -172,13 +151,7 @@ class TVPIDController:
             c = (1.0 - b) / dt
             r0 = b * r0 + c * (e0 - p[0])
             r1 = b * r1 + c * (e1 - p[1])
-            w = fmod(e2 - p[2] + pi, _TWO_PI)  # wrap_angle_scalar(e2 - p[2]), written out
-            if w < 0.0:
-                w += _TWO_PI
-            w -= pi
-            if w <= -pi:
-                w += _TWO_PI
-            r2 = b * r2 + c * w
+            r2 = b * r2 + c * wrap_angle_scalar(e2 - p[2])
         kp, ks, km = self.kp, self.kp_slope, self.kp_max
         k0 = min(kp[0] + ks[0] * abs(e0), km)
         k1 = min(kp[1] + ks[1] * abs(e1), km)
@@ -196,11 +169,7 @@ class TVPIDController:
         pw = omd + k2 * e2 + kd[2] * r2
         vx, vy, om = px + ki[0] * i0, py + ki[1] * i1, pw + ki[2] * i2
         aw = 0
-        sat = self._sat  # _saturates(vx, vy, om), written out on the constants it reads (lever, 1/r, limit)
-        if sat is not None and (self._saturates(vx, vy, om) if sat is _CALL else max(
-                abs(vx - vy - (lo := sat[0] * om)), abs(vx + vy + lo), abs(vx + vy - lo), abs(vx - vy + lo))
-                * sat[1] > sat[2]):
-            # conditional integration: no integral grows while saturated
+        if self._saturates(vx, vy, om):  # conditional integration: no integral grows while saturated
             if abs(i0) > abs(o0):
                 i0, aw = o0, 1
             if abs(i1) > abs(o1):

@@ -189,7 +189,6 @@ class ReferenceController:
     def __init__(self, schedule=None):
         self.schedule = schedule if schedule is not None else ErrorGains()
         self._last = (0.0, 0.0, 0.0)
-        self._own_law = type(self).law is ReferenceController.law  # (a subclass' own law: command calls it)
 
     def reset(self, trajectory=None, robot=None) -> None:
         self._last = (0.0, 0.0, 0.0)
@@ -209,29 +208,9 @@ class ReferenceController:
 
     def command(self, k, t, pose, ref):
         """Body twist (m/s, m/s, rad/s) for the measured pose and reference sample."""
-        sch = self.schedule
-        if type(sch) is not ErrorGains or not self._own_law:
-            _, _, eph, exr, eyr = tracking_errors(pose, ref)
-            vx, vy, om = self.law(t, exr, eyr, eph, ref)
-            self._last = (ref[3] - vx, ref[4] - vy, ref[5] - om)
-            return vx, vy, om
-        x, y, phi = pose  # tracking_errors and law with ErrorGains, written out (tests/test_controller_copies.py)
-        xd, yd, phd, vxd, vyd, omd = ref
-        ex = xd - x
-        ey = yd - y
-        eph = math.fmod(phd - phi + math.pi, _TWO_PI)
-        if eph < 0.0:
-            eph += _TWO_PI
-        eph -= math.pi
-        if eph <= -math.pi:
-            eph += _TWO_PI
-        c, s = math.cos(phi), math.sin(phi)
-        exr, eyr = c * ex + s * ey, -s * ex + c * ey
-        a, b = sch.a, sch.b
-        k1, k2, k3 = a[0] + b[0] * abs(exr), a[1] + b[1] * abs(eyr), a[2] + b[2] * abs(eph)
-        c, s = math.cos(eph), math.sin(eph)
-        vx, vy, om = vxd * c - vyd * s + k1 * exr, vxd * s + vyd * c + k2 * eyr, omd + k3 * eph
-        self._last = (vxd - vx, vyd - vy, omd - om)
+        _, _, eph, exr, eyr = tracking_errors(pose, ref)
+        vx, vy, om = self.law(t, exr, eyr, eph, ref)
+        self._last = (ref[3] - vx, ref[4] - vy, ref[5] - om)
         return vx, vy, om
 
     def log_values(self):
